@@ -1,0 +1,83 @@
+"""Shared CLI helpers: error handling, progress bars and common options.
+
+Nothing below ``cli`` knows about the terminal; long-running functions take a
+``progress(done, total)`` callback, and :func:`progress_bar` makes one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import sys
+import warnings
+from collections.abc import Callable, Iterator
+from typing import Any, TypeVar
+
+import typer
+
+from ..exceptions import KitewindError, KitewindWarning
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def fail(message: str) -> typer.Exit:
+    """Print one line to stderr and return the ``Exit(1)`` to raise."""
+    typer.echo(f"kitewind: error: {message}", err=True)
+    return typer.Exit(code=1)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001
+    typer.echo(f"kitewind: warning: {message}", err=True)
+
+
+def handle_errors(func: F) -> F:
+    """Turn expected failures into one stderr line and exit code 1 (never a traceback).
+
+    ``KitewindError`` (bad file, bad option), ``FileNotFoundError``, ``PermissionError``
+    and ``IsADirectoryError`` are expected; anything else is a bug and propagates.
+    ``KitewindWarning`` is printed as one ``warning:`` line.
+    """
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        old = warnings.showwarning
+        warnings.showwarning = _show_warning
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("always", KitewindWarning)
+                warnings.showwarning = _show_warning
+                return func(*args, **kwargs)
+        except KitewindError as exc:
+            raise fail(str(exc)) from None
+        except (FileNotFoundError, PermissionError, IsADirectoryError) as exc:
+            raise fail(f"{exc.strerror or exc}: {exc.filename}") from None
+        finally:
+            warnings.showwarning = old
+
+    return wrapper  # type: ignore[return-value]
+
+
+@contextlib.contextmanager
+def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
+    """A ``progress(done, total)`` callback drawing a bar on stderr.
+
+    The bar is drawn only when stderr is a terminal and ``enabled``; otherwise the callback
+    does nothing, so logs and CI output stay clean.
+    """
+    if not enabled or not sys.stderr.isatty():
+        yield lambda done, total: None
+        return
+    state: dict[str, Any] = {"bar": None, "done": 0}
+
+    def update(done: int, total: int) -> None:
+        if state["bar"] is None:
+            state["bar"] = typer.progressbar(length=max(total, 1), label=label, file=sys.stderr)
+            state["bar"].__enter__()
+        state["bar"].update(max(done - state["done"], 0))
+        state["done"] = done
+
+    try:
+        yield update
+    finally:
+        if state["bar"] is not None:
+            state["bar"].__exit__(None, None, None)
