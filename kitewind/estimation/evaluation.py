@@ -1,0 +1,293 @@
+"""Accuracy of an estimate against a simulation's truth table.
+
+The figures the product is judged on: wind speed and direction error (instantaneous and as
+ten-minute means), position and velocity error, and how long the estimate takes to come
+within a threshold after the start and after each wind change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..exceptions import FormatError
+
+_TRUTH_REQUIRED = ("wind_speed", "wind_direction")
+
+
+def wrap_degrees(angle: np.ndarray | float) -> np.ndarray:
+    """Wrap angles to (-180, 180]. [deg]"""
+    a = np.mod(np.asarray(angle, dtype=float) + 180.0, 360.0) - 180.0
+    return np.where(a == -180.0, 180.0, a)
+
+
+def vector_mean_direction(direction_deg: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """Circular mean of directions. [deg in 0..360)"""
+    d = np.radians(np.asarray(direction_deg, dtype=float))
+    ok = np.isfinite(d)
+    if not ok.any():
+        return float("nan")
+    w = np.ones_like(d) if weights is None else np.asarray(weights, dtype=float)
+    s = np.sum(w[ok] * np.sin(d[ok]))
+    c = np.sum(w[ok] * np.cos(d[ok]))
+    return float(np.degrees(np.arctan2(s, c)) % 360.0)
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Error thresholds for convergence times.
+
+    Parameters
+    ----------
+    wind_speed : float
+        Speed error below which the estimate counts as converged. [m/s]
+    wind_direction : float
+        Direction error below which the estimate counts as converged. [deg]
+    hold : float
+        How long the error must stay below the threshold. [s]
+    smoothing : float
+        Length of the centred moving average applied to the error first, so turbulence
+        the filter cannot resolve does not decide the result. [s]
+    """
+
+    wind_speed: float = 0.5
+    wind_direction: float = 5.0
+    hold: float = 60.0
+    smoothing: float = 10.0
+
+
+def _truth_directions_deg(truth: pd.DataFrame, column: str) -> np.ndarray:
+    values = truth[column].to_numpy(dtype=float)
+    # truth tables store radians (SI inside); accept degrees from foreign tables
+    if np.nanmax(np.abs(values)) <= 2 * np.pi + 1e-9:
+        return np.degrees(values) % 360.0
+    return values % 360.0
+
+
+def align_truth(result: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:
+    """Truth interpolated (linearly; angles via their vectors) onto the result's times.
+
+    Parameters
+    ----------
+    result : DataFrame
+        Estimate with a UTC ``time`` column or index.
+    truth : DataFrame
+        Truth table with a UTC ``time`` column or index.
+
+    Raises
+    ------
+    FormatError
+        If the truth lacks the wind columns or the two do not overlap in time.
+    """
+    missing = [c for c in _TRUTH_REQUIRED if c not in truth.columns]
+    if missing:
+        raise FormatError(f"truth table lacks column(s) {missing}")
+    t_res = _times(result)
+    t_tru = _times(truth)
+    x_res = (t_res - t_tru[0]).total_seconds().to_numpy()
+    x_tru = (t_tru - t_tru[0]).total_seconds().to_numpy()
+    if x_res[-1] < x_tru[0] or x_res[0] > x_tru[-1]:
+        raise FormatError("estimate and truth do not overlap in time")
+    out = {}
+    for col in truth.columns:
+        if col == "time" or not np.issubdtype(truth[col].dtype, np.number):
+            continue
+        vals = truth[col].to_numpy(dtype=float)
+        if col.startswith("wind_direction"):
+            d = np.radians(_truth_directions_deg(truth, col))
+            s = np.interp(x_res, x_tru, np.sin(d), left=np.nan, right=np.nan)
+            c = np.interp(x_res, x_tru, np.cos(d), left=np.nan, right=np.nan)
+            out[col] = np.degrees(np.arctan2(s, c)) % 360.0
+        else:
+            out[col] = np.interp(x_res, x_tru, vals, left=np.nan, right=np.nan)
+    return pd.DataFrame(out, index=t_res)
+
+
+def _times(frame: pd.DataFrame) -> pd.DatetimeIndex:
+    if "time" in frame.columns:
+        t = pd.DatetimeIndex(frame["time"])
+    else:
+        t = pd.DatetimeIndex(frame.index)
+    if t.tz is None:
+        t = t.tz_localize("UTC")
+    return t
+
+
+def _moving_average(values: np.ndarray, window: int) -> np.ndarray:
+    if window <= 1:
+        return values
+    ok = np.isfinite(values)
+    v = np.where(ok, values, 0.0)
+    kernel = np.ones(window)
+    num = np.convolve(v, kernel, mode="same")
+    den = np.convolve(ok.astype(float), kernel, mode="same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / den, np.nan)
+
+
+def time_to_threshold(seconds: np.ndarray, error: np.ndarray, *, start: float,
+                      end: float, threshold: float, hold: float) -> float:
+    """Time after ``start`` until ``|error|`` drops below ``threshold`` and stays there.
+
+    "Stays" means for ``hold`` seconds or until ``end``, whichever comes first. Returns NaN
+    when that never happens. [s]
+    """
+    sel = (seconds >= start) & (seconds < end)
+    t = seconds[sel]
+    bad = ~(np.abs(error[sel]) < threshold)
+    if t.size == 0:
+        return float("nan")
+    # time of the last "bad" sample before each point: scan for the first good run >= hold
+    run_start = None
+    for ti, b in zip(t, bad, strict=True):
+        if b:
+            run_start = None
+            continue
+        if run_start is None:
+            run_start = ti
+        if ti - run_start >= hold or ti >= t[-1]:
+            return float(run_start - start)
+    if run_start is not None:
+        return float(run_start - start)
+    return float("nan")
+
+
+def detect_changes(truth: pd.DataFrame, *, speed_jump: float = 1.0,
+                   direction_jump: float = 5.0, window: float = 10.0) -> list[pd.Timestamp]:
+    """Times where the turbulence-free wind changes by more than a jump within ``window``.
+
+    Uses ``wind_speed_mean`` and ``wind_direction_mean`` when present. [UTC]
+    """
+    if "wind_speed_mean" not in truth.columns:
+        return []
+    t = _times(truth)
+    secs = (t - t[0]).total_seconds().to_numpy()
+    speed = truth["wind_speed_mean"].to_numpy(dtype=float)
+    if "wind_direction_mean" in truth.columns:
+        direction = _truth_directions_deg(truth, "wind_direction_mean")
+    else:
+        direction = np.zeros_like(speed)
+    lag = np.searchsorted(secs, secs - window)
+    dspeed = np.abs(speed - speed[lag])
+    ddir = np.abs(wrap_degrees(direction - direction[lag]))
+    jumps = (dspeed > speed_jump) | (ddir > direction_jump)
+    changes: list[pd.Timestamp] = []
+    last = -np.inf
+    for i in np.flatnonzero(jumps):
+        if secs[i] - last > 2 * window:
+            # the change starts where the jump began: step back to the window's start
+            changes.append(t[lag[i]])
+        last = secs[i]
+    return changes
+
+
+def evaluate(result: pd.DataFrame, truth: pd.DataFrame, *,
+             thresholds: Thresholds | None = None,
+             changes: list[pd.Timestamp] | None = None) -> dict:
+    """Accuracy of an estimate against truth.
+
+    Parameters
+    ----------
+    result : DataFrame
+        Estimate in the results format (``docs/results-format.md``).
+    truth : DataFrame
+        Truth table of a simulation (``wind_speed`` [m/s], ``wind_direction`` [rad] and
+        optionally positions, velocities and the turbulence-free ``*_mean`` columns).
+    thresholds : Thresholds, optional
+        For the convergence times.
+    changes : list of Timestamp, optional
+        Wind-change times; detected from the truth's mean wind when omitted.
+
+    Returns
+    -------
+    dict
+        ``wind_speed``/``wind_direction``/``position``/``velocity`` error statistics
+        (RMSE, bias, mean absolute), ten-minute mean errors, and convergence times. Errors
+        are estimate minus truth; the reference for the wind is the turbulence-free wind at
+        the kite where the truth has it (the filter is not meant to resolve turbulence), and
+        the instantaneous wind is reported beside it.
+    """
+    thresholds = thresholds or Thresholds()
+    aligned = align_truth(result, truth)
+    t = aligned.index
+    secs = (t - t[0]).total_seconds().to_numpy()
+    dt = float(np.median(np.diff(secs))) if len(secs) > 1 else 1.0
+    converged = (result["converged"].to_numpy(dtype=bool) if "converged" in result.columns
+                 else np.ones(len(result), dtype=bool))
+    est_speed = result["wind_speed"].to_numpy(dtype=float)
+    est_dir = result["wind_direction"].to_numpy(dtype=float)
+    out: dict = {"samples": int(len(result)), "converged_share": float(converged.mean())}
+
+    def stats(err: np.ndarray, mask: np.ndarray) -> dict:
+        e = err[mask & np.isfinite(err)]
+        if e.size == 0:
+            return {"n": 0, "rmse": None, "bias": None, "mae": None}
+        return {"n": int(e.size), "rmse": float(np.sqrt(np.mean(e**2))),
+                "bias": float(np.mean(e)), "mae": float(np.mean(np.abs(e)))}
+
+    refs = {"instantaneous": ("wind_speed", "wind_direction")}
+    if "wind_speed_mean" in aligned.columns:
+        refs["mean"] = ("wind_speed_mean", "wind_direction_mean")
+    for label, (sc, dc) in refs.items():
+        e_s = est_speed - aligned[sc].to_numpy()
+        e_d = wrap_degrees(est_dir - aligned[dc].to_numpy())
+        out[f"wind_speed_{label}"] = stats(e_s, converged)
+        out[f"wind_direction_{label}"] = stats(e_d, converged)
+    for kind in ("position", "velocity"):
+        cols = [f"{kind}_{a}" for a in "xyz"]
+        if all(c in aligned.columns for c in cols) and all(c in result.columns for c in cols):
+            diff = result[cols].to_numpy(dtype=float) - aligned[cols].to_numpy()
+            norm = np.linalg.norm(diff, axis=1)
+            e = norm[converged & np.isfinite(norm)]
+            out[kind] = {"n": int(e.size), "mean_norm": float(e.mean()) if e.size else None,
+                         "rmse_norm": float(np.sqrt(np.mean(e**2))) if e.size else None}
+
+    # ten-minute means (scalar mean speed, vector-mean direction) over converged samples
+    ref_s, ref_d = refs.get("mean", refs["instantaneous"])
+    frame = pd.DataFrame({"est_speed": est_speed, "est_dir": est_dir,
+                          "ref_speed": aligned[ref_s].to_numpy(),
+                          "ref_dir": aligned[ref_d].to_numpy(), "ok": converged}, index=t)
+    windows = []
+    for start, grp in frame.groupby(frame.index.floor("10min")):
+        g = grp[grp["ok"]]
+        if len(g) < 0.5 * 600.0 / dt:
+            continue
+        windows.append({
+            "start": start.isoformat(),
+            "speed_error": float(g["est_speed"].mean() - g["ref_speed"].mean()),
+            "direction_error": float(wrap_degrees(
+                vector_mean_direction(g["est_dir"].to_numpy())
+                - vector_mean_direction(g["ref_dir"].to_numpy()))),
+        })
+    out["ten_minute"] = {
+        "windows": windows,
+        "max_abs_speed_error": max((abs(w["speed_error"]) for w in windows), default=None),
+        "max_abs_direction_error": max((abs(w["direction_error"]) for w in windows), default=None),
+    }
+
+    # convergence times from the start and after each change, on a smoothed error
+    n_smooth = max(int(round(thresholds.smoothing / dt)), 1)
+    e_speed = _moving_average(est_speed - aligned[ref_s].to_numpy(), n_smooth)
+    e_dir = _moving_average(wrap_degrees(est_dir - aligned[ref_d].to_numpy()), n_smooth)
+    if changes is None:
+        changes = detect_changes(truth)
+    marks = [0.0] + [(c - t[0]).total_seconds() for c in changes if t[0] <= c <= t[-1]]
+    ends = marks[1:] + [secs[-1] + dt]
+    conv = []
+    for start, end in zip(marks, ends, strict=True):
+        conv.append({
+            "after": "start" if start == 0.0 else (t[0] + pd.Timedelta(seconds=start)).isoformat(),
+            "wind_speed_seconds": time_to_threshold(secs, e_speed, start=start, end=end,
+                                                    threshold=thresholds.wind_speed,
+                                                    hold=thresholds.hold),
+            "wind_direction_seconds": time_to_threshold(secs, e_dir, start=start, end=end,
+                                                        threshold=thresholds.wind_direction,
+                                                        hold=thresholds.hold),
+        })
+    out["convergence"] = conv
+    out["thresholds"] = {"wind_speed": thresholds.wind_speed,
+                         "wind_direction": thresholds.wind_direction,
+                         "hold": thresholds.hold, "smoothing": thresholds.smoothing}
+    return out

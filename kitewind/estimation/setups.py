@@ -1,0 +1,76 @@
+"""Sensor setups of the paper: which measurements each one may use.
+
+A setup names the measurements it may use; :func:`resolve_setup` intersects that with what a
+log actually has, so a ``gps`` run on a log without GPS says so instead of failing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..exceptions import ConfigurationError
+
+#: Measurement channels (rows of the model's full measurement vector) grouped by sensor.
+GROUND = ("tether_length", "tether_elevation", "tether_azimuth", "tether_force")
+AIRBORNE = ("acceleration_x", "acceleration_y", "acceleration_z", "airspeed_squared")
+GPS = (
+    "gps_position_x", "gps_position_y", "gps_position_z",
+    "gps_velocity_x", "gps_velocity_y", "gps_velocity_z",
+)
+
+#: Setup name -> measurement channels it may use (paper, introduction).
+SETUPS: dict[str, tuple[str, ...]] = {
+    "ground": GROUND,
+    "airborne": GROUND + AIRBORNE,
+    "gps": GROUND + AIRBORNE + GPS,
+}
+
+#: The log variable each measurement channel is computed from.
+SOURCE_VARIABLE: dict[str, str] = {**{c: c for c in GROUND + AIRBORNE + GPS},
+                                   "airspeed_squared": "airspeed"}
+
+
+@dataclass(frozen=True)
+class SetupSelection:
+    """A setup resolved against one log.
+
+    Parameters
+    ----------
+    name : str
+        Setup name (``ground``, ``airborne``, ``gps``).
+    used : tuple of str
+        Channels the setup names and the log has.
+    missing : tuple of str
+        Channels the setup names that the log lacks.
+    """
+
+    name: str
+    used: tuple[str, ...]
+    missing: tuple[str, ...]
+
+
+def resolve_setup(name: str, available: set[str] | frozenset[str]) -> SetupSelection:
+    """Intersect setup ``name`` with the variables a log has.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`SETUPS`.
+    available : set of str
+        Log variables with at least one finite sample.
+
+    Raises
+    ------
+    ConfigurationError
+        If the setup is unknown or none of its ground channels is available.
+    """
+    if name not in SETUPS:
+        raise ConfigurationError(f"unknown setup {name!r}; choose one of {', '.join(SETUPS)}")
+    used = tuple(c for c in SETUPS[name] if SOURCE_VARIABLE[c] in available)
+    missing = tuple(c for c in SETUPS[name] if c not in used)
+    if not any(c in used for c in ("tether_elevation", "tether_azimuth")):
+        raise ConfigurationError(
+            "the log has no tether angle measurements (tether_elevation, tether_azimuth): "
+            "the estimator needs them in every setup"
+        )
+    return SetupSelection(name=name, used=used, missing=missing)
