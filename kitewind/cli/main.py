@@ -19,6 +19,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # units are written in brackets: [m/s] must not be read as markup
 )
 
 #: Command modules, in the order ``--help`` lists them.

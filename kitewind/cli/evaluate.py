@@ -1,0 +1,74 @@
+"""``kitewind evaluate``: accuracy of an estimate against a simulation's truth."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import handle_errors
+
+
+def _fmt(value, unit: str, digits: int = 2) -> str:
+    return "n/a" if value is None else f"{value:.{digits}f} {unit}"
+
+
+@handle_errors
+def command(
+    result: Annotated[Path, typer.Argument(help="Results file from kitewind estimate.",
+                                           show_default=False)],
+    truth: Annotated[Path, typer.Option(help="Truth table (Parquet or CSV) from kitewind "
+                                             "simulate --truth.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    speed_threshold: Annotated[float, typer.Option(help="Speed error threshold [m/s] for "
+                                                        "the convergence time.")] = 0.5,
+    direction_threshold: Annotated[float, typer.Option(help="Direction error threshold "
+                                                            "[deg].")] = 5.0,
+) -> None:
+    """RMSE and ten-minute mean errors of wind speed [m/s], direction [deg, wrapped],
+    position [m] and velocity [m/s], and the time to reach the thresholds [s] after the
+    start and after each wind change."""
+    import pandas as pd
+
+    from ..estimation.evaluation import Thresholds, evaluate
+    from ..estimation.results import read_results
+    from ..exceptions import FormatError
+
+    frame, _ = read_results(result)
+    try:
+        truth_frame = (pd.read_parquet(truth) if truth.suffix.lower() == ".parquet"
+                       else pd.read_csv(truth, parse_dates=["time"]))
+    except (OSError, ValueError) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise FormatError(f"{truth}: cannot read truth table: {exc}") from exc
+    if "time" not in truth_frame.columns:
+        raise FormatError(f"{truth}: truth table has no 'time' column")
+    truth_frame["time"] = pd.to_datetime(truth_frame["time"], utc=True)
+    out = evaluate(frame, truth_frame, thresholds=Thresholds(wind_speed=speed_threshold,
+                                                             wind_direction=direction_threshold))
+    if as_json:
+        typer.echo(json.dumps(out, indent=2, default=str))
+        return
+    ref = "mean" if "wind_speed_mean" in out else "instantaneous"
+    ws, wd = out[f"wind_speed_{ref}"], out[f"wind_direction_{ref}"]
+    lines = [
+        f"samples            {out['samples']} (converged {out['converged_share']:.1%})",
+        f"reference wind     {ref} (turbulence-free)" if ref == "mean" else
+        "reference wind     instantaneous",
+        f"wind speed         RMSE {_fmt(ws['rmse'], 'm/s')}, bias {_fmt(ws['bias'], 'm/s')}",
+        f"wind direction     RMSE {_fmt(wd['rmse'], 'deg')}, bias {_fmt(wd['bias'], 'deg')}",
+    ]
+    for kind, unit in (("position", "m"), ("velocity", "m/s")):
+        if kind in out:
+            lines.append(f"{kind:<18} mean |error| {_fmt(out[kind]['mean_norm'], unit)}")
+    tm = out["ten_minute"]
+    lines.append(f"10-min means       max |speed error| {_fmt(tm['max_abs_speed_error'], 'm/s')}"
+                 f", max |direction error| {_fmt(tm['max_abs_direction_error'], 'deg')}"
+                 f" over {len(tm['windows'])} windows")
+    for c in out["convergence"]:
+        lines.append(f"converged after {c['after']}: speed {_fmt(c['wind_speed_seconds'], 's', 0)}"
+                     f", direction {_fmt(c['wind_direction_seconds'], 's', 0)}")
+    typer.echo("\n".join(lines))

@@ -1,0 +1,482 @@
+"""The estimation pipeline: from a flight log to an :class:`EstimateResult`.
+
+``estimate(log)`` aligns the log to the filter clock, finds the flying part, builds the
+model inputs (steering, tether length and reel-out speed, winch torque) and the measurement
+matrix for the chosen sensor setup, initialises state and wind from the first seconds of
+data, and runs the square-root UKF forward and the unscented RTS smoother backward.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import model as kite_model
+from ..data_formats.flightlog import FlightLog
+from ..data_formats.systems import System
+from ..data_formats.timeline import Timeline, build_timeline
+from ..exceptions import ConfigurationError, EstimationError, KitewindWarning
+from .results import EstimateResult
+from .setups import SOURCE_VARIABLE, resolve_setup
+from .smoother import run_smoother
+from .srukf import run_filter
+
+ProgressCallback = Callable[[int, int], None]
+
+#: Which ``System.sensor_noise`` entry gives each measurement channel's standard deviation.
+_NOISE_KEY = {
+    "tether_length": "tether_length",
+    "tether_elevation": "tether_angle",
+    "tether_azimuth": "tether_angle",
+    "tether_force": "tether_force",
+    "acceleration_x": "acceleration",
+    "acceleration_y": "acceleration",
+    "acceleration_z": "acceleration",
+    "airspeed_squared": "airspeed_squared",
+    "gps_position_x": "gps_position",
+    "gps_position_y": "gps_position",
+    "gps_position_z": "gps_position",
+    "gps_velocity_x": "gps_velocity",
+    "gps_velocity_y": "gps_velocity",
+    "gps_velocity_z": "gps_velocity",
+}
+
+
+@dataclass(frozen=True)
+class EstimatorOptions:
+    """Options of :func:`estimate` (all keyword-only there).
+
+    Parameters
+    ----------
+    setup : {"ground", "airborne", "gps"}
+        Sensor setup (paper, introduction).
+    smooth : bool
+        Run the unscented RTS smoother after the forward filter.
+    rate : float or None
+        Filter rate; default the log's fastest ground stream. [Hz]
+    winch_mode : {"auto", "torque", "reel-speed"}
+        ``auto`` uses torque mode when the log has winch torque, else reel-speed mode.
+    gate_probability : float or None
+        Chi-square gate per measurement component; None disables gating. [-]
+    init_seconds : float
+        Length of the start-up window used to initialise the wind. [s]
+    initial_wind : tuple of float or None
+        ``(speed [m/s], direction FROM [rad, clockwise from north])`` to start from
+        instead of the automatic initialisation (for tests of convergence).
+    alpha, beta, kappa : float
+        Sigma-point parameters.
+    converged_speed_std, converged_direction_std : float
+        Wind standard deviations below which a step counts as converged. [m/s], [deg]
+    min_tether_force : float
+        Tension below which the kite is not considered flying. [N]
+    min_height : float
+        Kite height below which the kite is not considered flying. [m]
+    """
+
+    setup: str = "ground"
+    smooth: bool = True
+    rate: float | None = None
+    winch_mode: str = "auto"
+    gate_probability: float | None = 0.9999
+    init_seconds: float = 60.0
+    initial_wind: tuple[float, float] | None = None
+    alpha: float = 0.01
+    beta: float = 2.0
+    kappa: float = 0.0
+    converged_speed_std: float = 0.5
+    converged_direction_std: float = 5.0
+    min_tether_force: float = 200.0
+    min_height: float = 20.0
+
+
+def estimate(log: FlightLog, *, system: System | None = None,
+             progress: ProgressCallback | None = None, **options) -> EstimateResult:
+    """Estimate kite state, aerodynamic coefficients and wind from a flight log.
+
+    Parameters
+    ----------
+    log : FlightLog
+        The flight log (any reader's output).
+    system : System, optional
+        Kite system; default ``log.system``.
+    progress : callable, optional
+        ``progress(done, total)``, called once per chunk of filter steps.
+    **options
+        Fields of :class:`EstimatorOptions`.
+
+    Returns
+    -------
+    EstimateResult
+        States and standard deviations on the filter clock (NaN outside the flying part),
+        NIS, converged flag and a summary of the run.
+
+    Raises
+    ------
+    ConfigurationError
+        On an unknown option or setup.
+    EstimationError
+        If the log has no flying part or lacks the measurements every setup needs.
+    """
+    try:
+        opts = EstimatorOptions(**options)
+    except TypeError as exc:
+        raise ConfigurationError(str(exc)) from None
+    system = system or log.system
+    started = _time.perf_counter()
+    timeline = build_timeline(log, rate=opts.rate)
+    available = {name for name in timeline.values if timeline.available(name)}
+    selection = resolve_setup(opts.setup, available)
+
+    flying = find_flying(timeline, min_force=opts.min_tether_force, min_height=opts.min_height)
+    if flying is None:
+        raise EstimationError("no flying part found (tension and height never both above the "
+                              f"thresholds {opts.min_tether_force:g} N, {opts.min_height:g} m)")
+    i0, i1 = flying
+    n_total = len(timeline.time)
+    seg = slice(i0, i1)
+    mode = _winch_mode(opts.winch_mode, timeline)
+    u = build_inputs(timeline, seg, mode=mode)
+    z = build_measurements(timeline, seg, selection.used)
+    dt = timeline.dt
+    p = kite_model.pack_parameters(system)
+    Rs = measurement_std(system)
+    Qs = process_noise_sqrt(system, rate=timeline.rate)
+
+    if opts.initial_wind is not None:
+        x0 = initial_state(z, u, wind=_wind_from_option(opts.initial_wind, log), system=system,
+                           dt=dt)
+        init_info = {"method": "given", "speed": opts.initial_wind[0],
+                     "direction_deg": math.degrees(opts.initial_wind[1])}
+    else:
+        x0, init_info = initialise(z, u, timeline, seg, log=log, system=system, p=p, Qs=Qs,
+                                   Rs=Rs, dt=dt, mode=mode, opts=opts)
+    S0 = np.diag(initial_std())
+    fx = kite_model.process_function(mode)
+    kwargs = dict(x0=x0, S0=S0, u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt,
+                  angle_mask=kite_model.ANGLE_MASK, alpha=opts.alpha, beta=opts.beta,
+                  kappa=opts.kappa, gate_probability=opts.gate_probability,
+                  x_min=kite_model.STATE_MIN, x_max=kite_model.STATE_MAX, progress=progress)
+    if opts.smooth:
+        out = run_smoother(fx, kite_model.hx, **kwargs)
+        mean_seg, std_seg = out.x, out.std
+        fmean_seg, fstd_seg = out.x_filter, out.std_filter
+    else:
+        out = run_filter(fx, kite_model.hx, **kwargs)
+        mean_seg, std_seg = out.x, out.std
+        fmean_seg = fstd_seg = None
+
+    n = kite_model.N_STATE
+    mean = np.full((n_total, n), np.nan)
+    std = np.full((n_total, n), np.nan)
+    mean[seg], std[seg] = mean_seg, std_seg
+    nis = np.full(n_total, np.nan)
+    dof = np.zeros(n_total, dtype=np.int64)
+    nis[seg], dof[seg] = out.nis, out.dof
+    fmean = fstd = None
+    if fmean_seg is not None:
+        fmean = np.full((n_total, n), np.nan)
+        fstd = np.full((n_total, n), np.nan)
+        fmean[seg], fstd[seg] = fmean_seg, fstd_seg
+    converged = converged_flags(mean, std, speed_std=opts.converged_speed_std,
+                                direction_std=opts.converged_direction_std)
+
+    runtime = _time.perf_counter() - started
+    names = kite_model.MEASUREMENT_NAMES
+    summary = {
+        "setup": selection.name,
+        "measurements_used": list(selection.used),
+        "measurements_missing": list(selection.missing),
+        "rejected": {nm: int(out.rejected[j]) for j, nm in enumerate(names)
+                     if nm in selection.used},
+        "accepted": {nm: int(out.accepted[j]) for j, nm in enumerate(names)
+                     if nm in selection.used},
+        "smoothed": bool(opts.smooth),
+        "winch_mode": mode,
+        "rate_hz": timeline.rate,
+        "steps": int(i1 - i0),
+        "flying": {"start": timeline.time[i0].isoformat(),
+                   "end": timeline.time[i1 - 1].isoformat(),
+                   "skipped_before_s": float(i0 * dt),
+                   "skipped_after_s": float((n_total - i1) * dt)},
+        "initialisation": init_info,
+        "mean_nis_per_dof": float(np.nansum(out.nis) / max(int(np.sum(out.dof)), 1)),
+        "converged_share": float(converged[seg].mean()),
+        "runtime_s": runtime,
+        "system": system.name,
+        "site": log.site.to_dict(),
+        "source": log.source,
+        "log_format": log.format,
+        "options": {k: v for k, v in opts.__dict__.items() if k != "initial_wind"},
+    }
+    return EstimateResult(time=timeline.time, mean=mean, std=std, nis=nis, dof=dof,
+                          converged=converged, x_axis_azimuth=log.site.x_axis_azimuth,
+                          summary=summary, filter_mean=fmean, filter_std=fstd)
+
+
+# --------------------------------------------------------------------------- pieces
+
+def _winch_mode(requested: str, timeline: Timeline) -> str:
+    if requested not in ("auto", "torque", "reel-speed"):
+        raise ConfigurationError(
+            f"winch_mode must be auto, torque or reel-speed, not {requested!r}")
+    has_torque = timeline.available("winch_torque")
+    if requested == "torque" and not has_torque:
+        raise ConfigurationError("torque mode needs winch_torque in the log")
+    if requested == "auto":
+        return "torque" if has_torque else "reel-speed"
+    return requested
+
+
+def find_flying(timeline: Timeline, *, min_force: float, min_height: float,
+                max_gap: float = 5.0) -> tuple[int, int] | None:
+    """Longest span where the kite flies (tension and height above thresholds).
+
+    Short dips (below ``max_gap`` seconds) do not split a span. Returns ``(start, stop)``
+    step indices or None.
+    """
+    n = len(timeline.time)
+    ok = np.ones(n, dtype=bool)
+    if timeline.available("tether_force"):
+        force = _fill(timeline.values["tether_force"])
+        ok &= force > min_force
+    height = None
+    if timeline.available("gps_position_z"):
+        height = _fill(timeline.values["gps_position_z"])
+    elif timeline.available("tether_length") and timeline.available("tether_elevation"):
+        height = _fill(timeline.values["tether_length"]) * np.sin(
+            _fill(timeline.values["tether_elevation"]))
+    if height is not None:
+        ok &= height > min_height
+    ok &= np.isfinite(_fill(timeline.values.get("tether_elevation", np.zeros(n))))
+    gap = int(max_gap * timeline.rate)
+    # close short gaps
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return None
+    spans = []
+    start = prev = idx[0]
+    for i in idx[1:]:
+        if i - prev > gap:
+            spans.append((start, prev + 1))
+            start = i
+        prev = i
+    spans.append((start, prev + 1))
+    best = max(spans, key=lambda s: s[1] - s[0])
+    if best[1] - best[0] < 10 * timeline.rate:
+        return None
+    return best
+
+
+def _fill(values: np.ndarray) -> np.ndarray:
+    """Linear interpolation over NaN (inputs may be interpolated; measurements are not)."""
+    v = np.asarray(values, dtype=float)
+    ok = np.isfinite(v)
+    if ok.all() or not ok.any():
+        return v.copy()
+    idx = np.arange(v.size)
+    return np.interp(idx, idx[ok], v[ok])
+
+
+def _smooth(values: np.ndarray, window: int) -> np.ndarray:
+    if window <= 1:
+        return values
+    kernel = np.ones(window) / window
+    pad = window // 2
+    padded = np.pad(values, (pad, window - 1 - pad), mode="edge")
+    return np.convolve(padded, kernel, mode="valid")
+
+
+def build_inputs(timeline: Timeline, seg: slice, *, mode: str) -> np.ndarray:
+    """Model inputs ``u`` (N, nu) in the layout of :mod:`kitewind.model`.
+
+    Inputs are interpolated over gaps (they drive the model, they are not measurements):
+    steering, tether length and reel-out speed (and its derivative), winch torque.
+    """
+    v = timeline.values
+    n = seg.stop - seg.start
+    dt = timeline.dt
+    zeros = np.zeros(n)
+
+    def get(name: str) -> np.ndarray | None:
+        if timeline.available(name):
+            return _fill(v[name][seg])
+        return None
+
+    steering = get("steering_input")
+    length = get("tether_length")
+    speed = get("tether_reelout_speed")
+    if length is None and speed is None:
+        raise EstimationError("the log has neither tether_length nor tether_reelout_speed")
+    if speed is None:
+        speed = np.gradient(_smooth(length, max(int(1.0 / dt), 1)), dt)
+    if length is None:
+        length = np.cumsum(speed) * dt  # no absolute length: relative; the filter sees angles
+    accel = np.gradient(_smooth(speed, max(int(0.5 / dt), 1)), dt)
+    torque = get("winch_torque")
+    return kite_model.make_inputs(
+        steering=zeros if steering is None else steering,
+        tether_length=length,
+        reelout_speed=speed,
+        reelout_acceleration=accel,
+        winch_torque=zeros if torque is None else torque,
+        mode=mode,
+    )
+
+
+def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...]) -> np.ndarray:
+    """Measurement matrix (N, m) in the model's channel order; NaN where not available."""
+    names = kite_model.MEASUREMENT_NAMES
+    n = seg.stop - seg.start
+    z = np.full((n, len(names)), np.nan)
+    for j, name in enumerate(names):
+        if name not in used:
+            continue
+        src = timeline.values[SOURCE_VARIABLE[name]][seg]
+        z[:, j] = src**2 if name == "airspeed_squared" else src
+    return z
+
+
+def measurement_std(system: System) -> np.ndarray:
+    """Measurement standard deviations (m,) in the model's channel order. [SI]"""
+    return np.array([system.sensor_noise[_NOISE_KEY[nm]] for nm in kite_model.MEASUREMENT_NAMES])
+
+
+def process_noise_sqrt(system: System, *, rate: float) -> np.ndarray:
+    """Diagonal square root of the per-step process noise at ``rate``.
+
+    The system gives square roots per step at ``system.process_noise_rate``; a random walk
+    keeps its variance per second, so the per-step root scales with
+    ``sqrt(process_noise_rate / rate)``.
+    """
+    pn = system.process_noise
+    scale = math.sqrt(system.process_noise_rate / rate)
+    diag = np.array([pn["position"]] * 3 + [pn["velocity"]] * 3 + [pn["acceleration"]] * 3
+                    + [pn["wind"]] * 2 + [pn["c_L"], pn["c_D"], pn["c_u"]]) * scale
+    return np.diag(diag)
+
+
+def initial_std() -> np.ndarray:
+    """Initial standard deviations of the state (wide for wind and coefficients). [SI]"""
+    return np.array([2.0] * 3 + [3.0] * 3 + [5.0] * 3 + [3.0] * 2 + [0.3, 0.05, 0.2])
+
+
+def _wind_from_option(initial_wind: tuple[float, float], log: FlightLog) -> np.ndarray:
+    speed, direction = initial_wind
+    gamma = log.site.x_axis_azimuth - direction + math.pi
+    return np.array([speed * math.cos(gamma), speed * math.sin(gamma)])
+
+
+def _first_position(z: np.ndarray, u: np.ndarray, k: int) -> np.ndarray:
+    names = kite_model.MEASUREMENT_NAMES
+    jl, je, ja = (names.index(n) for n in ("tether_length", "tether_elevation", "tether_azimuth"))
+    length = z[k, jl] if np.isfinite(z[k, jl]) else kite_model.input_length(u[k])
+    el, az = z[k, je], z[k, ja]
+    return length * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
+                              math.sin(el)])
+
+
+def initial_state(z: np.ndarray, u: np.ndarray, *, wind: np.ndarray, system: System,
+                  dt: float) -> np.ndarray:
+    """Initial state from the first valid angle samples and a wind vector."""
+    names = kite_model.MEASUREMENT_NAMES
+    je = names.index("tether_elevation")
+    ja = names.index("tether_azimuth")
+    valid = np.flatnonzero(np.isfinite(z[:, je]) & np.isfinite(z[:, ja]))
+    if valid.size < 2:
+        raise EstimationError("too few tether angle samples to initialise")
+    k0 = valid[0]
+    k1 = valid[min(np.searchsorted(valid, k0 + 5), valid.size - 1)]
+    x_a = _first_position(z, u, k0)
+    x_b = _first_position(z, u, k1)
+    dt_steps = max(k1 - k0, 1)
+    q = np.zeros(kite_model.N_STATE)
+    q[0:3] = x_a
+    # velocity from the angle rates, a rough start; the GPS velocity wins when present
+    jv = [names.index(f"gps_velocity_{a}") for a in "xyz"]
+    if np.all(np.isfinite(z[k0, jv])):
+        q[3:6] = z[k0, jv]
+    else:
+        q[3:6] = (x_b - x_a) / (dt_steps * dt)
+    q[9:11] = wind
+    q[11] = system.lift_coefficient
+    q[12] = system.drag_coefficient
+    q[13] = system.roll_gain
+    if valid[0] > 0:
+        warnings.warn(f"first {valid[0]} steps have no tether angles", KitewindWarning,
+                      stacklevel=2)
+    return q
+
+
+def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: System,
+               p, Qs, Rs, dt, mode, opts: EstimatorOptions):
+    """Initial state with no hand-set wind.
+
+    Direction: the kite flies downwind of the ground station, so the wind blows along the
+    mean horizontal direction of the kite over the start-up window. Speed: the ground
+    anemometer (with a 1/7 power-law extrapolation to the kite height) when present, else
+    a coarse search: the forward filter runs the start-up window from each candidate speed
+    and the candidate with the lowest total NIS wins.
+    """
+    names = kite_model.MEASUREMENT_NAMES
+    ja = names.index("tether_azimuth")
+    je = names.index("tether_elevation")
+    n_init = min(int(opts.init_seconds / dt), z.shape[0])
+    az = z[:n_init, ja]
+    el = z[:n_init, je]
+    ok = np.isfinite(az) & np.isfinite(el)
+    if ok.sum() < 2:
+        raise EstimationError("too few tether angle samples in the start-up window")
+    # mean downwind direction in the ground frame (horizontal unit vectors averaged)
+    cx = np.mean(np.cos(el[ok]) * np.cos(az[ok]))
+    cy = np.mean(np.cos(el[ok]) * np.sin(az[ok]))
+    gamma = math.atan2(cy, cx)
+    direction = np.array([math.cos(gamma), math.sin(gamma)])
+    info: dict = {"direction_deg": float(math.degrees(
+        (log.site.x_axis_azimuth - gamma + math.pi) % (2 * math.pi))),
+        "direction_method": "mean downwind azimuth of the kite"}
+
+    height = float(np.nanmedian(np.sin(el[ok])) * np.nanmedian(
+        [kite_model.input_length(u[k]) for k in range(0, n_init, max(n_init // 50, 1))]))
+    if timeline.available("ground_wind_speed") and log.site.anemometer_height:
+        ground = np.nanmean(timeline.values["ground_wind_speed"][seg][:n_init])
+        if np.isfinite(ground) and ground > 0.5:
+            speed = float(ground * (max(height, 10.0) / log.site.anemometer_height) ** (1 / 7))
+            info.update({"method": "ground anemometer, power law alpha = 1/7",
+                         "speed": speed})
+            return initial_state(z, u, wind=speed * direction, system=system, dt=dt), info
+
+    candidates = np.arange(3.0, 16.1, 1.5)
+    scores = []
+    n_search = min(n_init, int(30.0 / dt))
+    for speed in candidates:
+        x0 = initial_state(z[:n_search], u[:n_search], wind=speed * direction, system=system, dt=dt)
+        res = run_filter(kite_model.process_function(mode), kite_model.hx, x0=x0,
+                         S0=np.diag(initial_std()), u=u[:n_search], z=z[:n_search], Qs=Qs,
+                         Rs=Rs, p=p, dt=dt, angle_mask=kite_model.ANGLE_MASK,
+                         alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa,
+                         gate_probability=opts.gate_probability,
+                         x_min=kite_model.STATE_MIN, x_max=kite_model.STATE_MAX)
+        score = float(np.nansum(res.nis[n_search // 3:]))
+        scores.append(score if np.isfinite(score) else np.inf)
+    best = float(candidates[int(np.argmin(scores))])
+    info.update({"method": "coarse search over start-up window (lowest NIS)", "speed": best,
+                 "candidates": candidates.tolist(), "scores": scores})
+    return initial_state(z, u, wind=best * direction, system=system, dt=dt), info
+
+
+def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
+                    direction_std: float) -> np.ndarray:
+    """Steps whose wind standard deviations are below the thresholds ([m/s], [deg])."""
+    wx, wy = mean[:, 9], mean[:, 10]
+    sx, sy = std[:, 9], std[:, 10]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        speed = np.hypot(wx, wy)
+        s_speed = np.sqrt((wx * sx) ** 2 + (wy * sy) ** 2) / speed
+        s_dir = np.degrees(np.sqrt((wy * sx) ** 2 + (wx * sy) ** 2) / speed**2)
+    ok = (s_speed < speed_std) & (s_dir < direction_std)
+    return ok & np.isfinite(mean[:, 9])
