@@ -1,0 +1,52 @@
+"""Lazy, disk-cached compilation of the filter kernels for first-class model functions."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numba as nb
+from numba import types
+from numba.core.registry import CPUDispatcher
+
+from . import _kernels
+
+# Model-function contract, as numba first-class function types. Typing the kernels with these
+# (rather than with the concrete model dispatcher) lets numba cache them on disk once for all
+# models; the model itself is compiled for exactly this signature when it is first passed in.
+_vec = types.float64[::1]
+FX_SIGNATURE = _vec(_vec, _vec, _vec, types.float64)
+HX_SIGNATURE = _vec(_vec, _vec, _vec)
+FX_TYPE = types.FunctionType(FX_SIGNATURE)
+HX_TYPE = types.FunctionType(HX_SIGNATURE)
+
+_DISPATCHERS: dict[tuple[str, tuple[Any, ...]], Any] = {}
+
+
+def check_model_function(func: Callable[..., Any], name: str) -> None:
+    """Raise ``TypeError`` unless ``func`` is a numba ``@njit`` function."""
+    if not isinstance(func, CPUDispatcher):
+        raise TypeError(
+            f"{name} must be a numba @njit function (got {type(func).__name__}); the filter "
+            "loop is compiled and calls the model without Python")
+
+
+def _get(name: str, first: tuple[Any, ...], args: tuple[Any, ...]) -> Any:
+    arg_types = first + tuple(nb.typeof(a) for a in args)
+    key = (name, arg_types)
+    disp = _DISPATCHERS.get(key)
+    if disp is None:
+        func = getattr(_kernels, name)
+        disp = nb.njit(types.void(*arg_types), cache=True, fastmath=_kernels.FASTMATH)(func)
+        _DISPATCHERS[key] = disp
+    return disp
+
+
+def call_filter_chunk(fx: Any, hx: Any, *args: Any) -> None:
+    """Run :func:`kitewind.estimation._kernels.filter_chunk` compiled for these types."""
+    _get("filter_chunk", (FX_TYPE, HX_TYPE), args)(fx, hx, *args)
+
+
+def call_smooth_segment(*args: Any) -> None:
+    """Run :func:`kitewind.estimation._kernels.smooth_segment` compiled for these types."""
+    _get("smooth_segment", (), args)(*args)

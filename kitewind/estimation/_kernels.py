@@ -1,0 +1,365 @@
+"""Compiled per-step kernels of the square-root UKF and the unscented RTS smoother.
+
+Private: the public entry points are :func:`kitewind.estimation.srukf.run_filter` and
+:func:`kitewind.estimation.smoother.run_smoother`. Every kernel takes the model functions as
+numba first-class functions (``FunctionType``) so that the compiled loops can be cached on disk
+(``cache=True``) independently of which model is plugged in.
+
+Pre-array layouts (``n`` states, ``mu`` used measurements, ``sw = √Wm``, ``sc = √(β - α²)``,
+``d_i = Y_i - Y_0`` the sigma-point deviations from the first point, ``d̄ = Wm Σ d_i``)::
+
+    time update   (n × 3n+1):      [ sw·d_1 … sw·d_2n | sc·d̄ | Qs ]            → S⁻
+    measurement   (mu+n × 2n+1+mu): [ sw·dz_i | sc·dz̄ | diag(Rs) ]             → [L11 0  ]
+                                    [ sw·dx_i |  0    |    0     ]                [L21 L22]
+    smoother      (2n × 3n+1):     [ sw·dx̂_i | sc·dx̂̄ | Qs ]                     → [L11 0  ]
+                                    [ sw·dx_i |  0     |  0 ]                      [L21 L22]
+
+``dx_i = ±γ S[:, i]`` are the deviations of the points drawn from the factor being updated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._linalg import FASTMATH, all_finite, row_norms, solve_lower_mat, solve_lower_vec, tria
+from .sigma_points import merwe_sigma_points
+
+# stats[] slots
+SKIPPED_UPDATES = 0      # measurement updates dropped for a non-finite result
+SKIPPED_PREDICTIONS = 1  # time updates replaced by the identity map (non-finite fx)
+NONFINITE_PREDICTIONS = 2  # measurement components dropped because hx was non-finite
+SMOOTHER_FALLBACKS = 3   # smoother steps that fell back to the filtered estimate
+N_STATS = 4
+
+TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wrap_angle(a: float) -> float:  # pragma: no cover
+    """Wrap an angle to ``(-π, π]``. [rad]"""
+    if -math.pi < a <= math.pi:
+        return a
+    return a - TWO_PI * math.ceil((a - math.pi) / TWO_PI)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def measurement_update(hx, x, S, uk, zk, p, Rs, angle, gamma, wm, c, gate,
+                       X, Z, MU, v, idx, nu, dzb, rej, acc, stats):  # pragma: no cover
+    """One downdate-free square-root measurement update, in place on ``x`` and ``S``.
+
+    Returns ``(nis, dof)``; ``dof = 0`` when nothing was used (then ``nis = 0``).
+    """
+    n = x.shape[0]
+    m = zk.shape[0]
+    ns = 2 * n
+    any_meas = False
+    for j in range(m):
+        if np.isfinite(zk[j]):
+            any_meas = True
+            break
+    if not any_meas:
+        return 0.0, 0
+    merwe_sigma_points(x, S, gamma, X)
+    for i in range(ns + 1):
+        zi = hx(X[i], uk, p)
+        for j in range(m):
+            Z[i, j] = zi[j]
+    mu = 0
+    for j in range(m):
+        if not np.isfinite(zk[j]):
+            continue
+        z0 = Z[0, j]
+        sq = 0.0
+        sm = 0.0
+        if angle[j]:
+            for i in range(1, ns + 1):
+                d = wrap_angle(Z[i, j] - z0)
+                Z[i, j] = d
+                sm += d
+                sq += d * d
+        else:
+            for i in range(1, ns + 1):
+                d = Z[i, j] - z0
+                Z[i, j] = d
+                sm += d
+                sq += d * d
+        dbar = wm * sm
+        s_jj = wm * sq + c * dbar * dbar + Rs[j] * Rs[j]
+        innov = zk[j] - (z0 + dbar)
+        if angle[j]:
+            innov = wrap_angle(innov)
+        if not (np.isfinite(s_jj) and np.isfinite(innov) and s_jj > 0.0):
+            stats[NONFINITE_PREDICTIONS] += 1
+            continue
+        if innov * innov > gate * s_jj:
+            rej[j] += 1
+            continue
+        acc[j] += 1
+        idx[mu] = j
+        nu[mu] = innov
+        dzb[mu] = dbar
+        mu += 1
+    if mu == 0:
+        return 0.0, 0
+    sw = math.sqrt(wm)
+    sc = math.sqrt(c)
+    ncol = ns + 1 + mu
+    for t in range(mu):
+        j = idx[t]
+        for i in range(ns):
+            MU[t, i] = sw * Z[i + 1, j]
+        MU[t, ns] = sc * dzb[t]
+        for q in range(mu):
+            MU[t, ns + 1 + q] = 0.0
+        MU[t, ns + 1 + t] = Rs[j]
+    g = sw * gamma
+    for a in range(n):
+        r = mu + a
+        for i in range(n):
+            s = g * S[a, i]
+            MU[r, i] = s
+            MU[r, n + i] = -s
+        for q in range(ns, ncol):
+            MU[r, q] = 0.0
+    tria(MU, mu + n, ncol, v)
+    for t in range(mu):
+        v[t] = nu[t]
+    solve_lower_vec(MU, 0, 0, mu, v)
+    nis = 0.0
+    for t in range(mu):
+        nis += v[t] * v[t]
+    ok = np.isfinite(nis) and all_finite(MU, mu + n, mu + n)
+    if ok:
+        for t in range(mu):
+            if not (MU[t, t] > 0.0):
+                ok = False
+    if not ok:
+        stats[SKIPPED_UPDATES] += 1
+        return 0.0, 0
+    for a in range(n):
+        r = mu + a
+        dx = 0.0
+        for t in range(mu):
+            dx += MU[r, t] * v[t]
+        x[a] += dx
+        for b in range(n):
+            S[a, b] = MU[r, mu + b] if b <= a else 0.0
+    return nis, mu
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def time_update(fx, x, S, uk, p, dt, Qs, gamma, wm, c, X, Xp, TU, v, stats):  # pragma: no cover
+    """One downdate-free square-root time update, in place on ``x`` and ``S``.
+
+    ``Xp`` receives the propagated sigma points (the smoother reuses them). If the model
+    returns a non-finite value the step falls back to the identity map plus process noise.
+    """
+    n = x.shape[0]
+    ns = 2 * n
+    merwe_sigma_points(x, S, gamma, X)
+    ok = True
+    for i in range(ns + 1):
+        xi = fx(X[i], uk, p, dt)
+        for a in range(n):
+            Xp[i, a] = xi[a]
+    ok = all_finite(Xp, ns + 1, n)
+    sw = math.sqrt(wm)
+    sc = math.sqrt(c)
+    for _attempt in range(2):
+        if not ok:
+            stats[SKIPPED_PREDICTIONS] += 1
+            for i in range(ns + 1):
+                for a in range(n):
+                    Xp[i, a] = X[i, a]
+        for a in range(n):
+            x0 = Xp[0, a]
+            sm = 0.0
+            for i in range(1, ns + 1):
+                d = Xp[i, a] - x0
+                sm += d
+                TU[a, i - 1] = sw * d
+            dbar = wm * sm
+            TU[a, ns] = sc * dbar
+            for b in range(n):
+                TU[a, ns + 1 + b] = Qs[a, b]
+            v[a] = x0 + dbar  # new mean, kept in v[:n] until the QR is done
+        xn = np.empty(n)
+        for a in range(n):
+            xn[a] = v[a]
+        tria(TU, n, 3 * n + 1, v)
+        if all_finite(TU, n, n):
+            break
+        if not ok:  # already the fallback: keep the old factor, inflate nothing
+            return
+        ok = False
+    for a in range(n):
+        x[a] = xn[a]
+        for b in range(n):
+            S[a, b] = TU[a, b] if b <= a else 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def clamp(x, xmin, xmax):  # pragma: no cover
+    """Clamp the mean into the box ``[xmin, xmax]`` (``±inf`` = unbounded)."""
+    for a in range(x.shape[0]):
+        if x[a] < xmin[a]:
+            x[a] = xmin[a]
+        elif x[a] > xmax[a]:
+            x[a] = xmax[a]
+
+
+def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, xmin, xmax,
+                 k0, k1, n_total, out_off, out_x, out_std, out_nis, out_dof, rej, acc, stats,
+                 ck_every, ck_x, ck_S, seg_xf, seg_Sf, seg_Xp, seg_xpr):  # pragma: no cover
+    """Run the filter over steps ``k0 ≤ k < k1`` (state ``x, S`` = prior at ``k0``, in place).
+
+    At each step: measurement update with ``z[k]`` and ``u[k]``, store, then (unless ``k`` is
+    the last step of the log) time update to ``k + 1`` with ``u[k]``. Storage is optional:
+    ``out_*`` (rows ``k - out_off``) when ``out_x.shape[0] > 0``; checkpoints of the prior
+    ``(x, S)`` at every multiple of ``ck_every`` when ``ck_every > 0``; smoother segment data
+    (filtered factor, propagated sigma points, predicted mean; rows ``k - k0``) when
+    ``seg_Sf.shape[0] > 0``. On exit ``x, S`` is the prior at ``k1`` (or the filtered
+    estimate at the last step when ``k1 == n_total``).
+    """
+    n = x.shape[0]
+    m = z.shape[1]
+    ns = 2 * n
+    X = np.empty((ns + 1, n))
+    Xp_work = np.empty((ns + 1, n))
+    Z = np.empty((ns + 1, m))
+    MU = np.empty((m + n, ns + 1 + m))
+    TU = np.empty((n, 3 * n + 1))
+    v = np.empty(ns + 1 + m + 3 * n + 1)
+    idx = np.empty(m, dtype=np.int64)
+    nu = np.empty(m)
+    dzb = np.empty(m)
+    std = np.empty(n)
+    store_out = out_x.shape[0] > 0
+    store_seg = seg_Sf.shape[0] > 0
+    for k in range(k0, k1):
+        if ck_every > 0 and k % ck_every == 0:
+            q = k // ck_every
+            for a in range(n):
+                ck_x[q, a] = x[a]
+                for b in range(n):
+                    ck_S[q, a, b] = S[a, b]
+        nis, dof = measurement_update(hx, x, S, u[k], z[k], p, Rs, angle, gamma, wm, c, gate,
+                                      X, Z, MU, v, idx, nu, dzb, rej, acc, stats)
+        clamp(x, xmin, xmax)
+        out_nis[k] = nis
+        out_dof[k] = dof
+        if store_out:
+            row_norms(S, n, std)
+            o = k - out_off
+            for a in range(n):
+                out_x[o, a] = x[a]
+                out_std[o, a] = std[a]
+        if store_seg:
+            l = k - k0
+            for a in range(n):
+                seg_xf[l, a] = x[a]
+                for b in range(n):
+                    seg_Sf[l, a, b] = S[a, b]
+        if k + 1 < n_total:
+            if store_seg:
+                Xp = seg_Xp[k - k0]
+            else:
+                Xp = Xp_work
+            time_update(fx, x, S, u[k], p, dt, Qs, gamma, wm, c, X, Xp, TU, v, stats)
+            clamp(x, xmin, xmax)
+            if store_seg:
+                for a in range(n):
+                    seg_xpr[k - k0, a] = x[a]
+
+
+def smooth_segment(a0, b0, n_total, Qs, gamma, wm, c, seg_xf, seg_Sf, seg_Xp, seg_xpr,
+                   xs, Ss, out_x, out_std, stats):  # pragma: no cover
+    """Backward unscented RTS pass over ``a0 ≤ k < b0`` (rows ``k - a0`` of the segment data).
+
+    ``xs, Ss`` hold the smoothed estimate at ``b0`` on entry (ignored if ``b0 == n_total``)
+    and at ``a0`` on exit. Smoothed means and standard deviations go to ``out_*`` rows
+    ``k - a0``.
+    """
+    n = xs.shape[0]
+    ns = 2 * n
+    J = np.empty((2 * n, 3 * n + 1))
+    K2 = np.empty((n, 2 * n))
+    B = np.empty((n, n))
+    e = np.empty(n)
+    v = np.empty(3 * n + 1)
+    std = np.empty(n)
+    sw = math.sqrt(wm)
+    sc = math.sqrt(c)
+    g = sw * gamma
+    for k in range(b0 - 1, a0 - 1, -1):
+        l = k - a0
+        Sf = seg_Sf[l]
+        ok = False
+        if k < n_total - 1:
+            Xp = seg_Xp[l]
+            for a in range(n):
+                x0 = Xp[0, a]
+                sm = 0.0
+                for i in range(1, ns + 1):
+                    d = Xp[i, a] - x0
+                    sm += d
+                    J[a, i - 1] = sw * d
+                J[a, ns] = sc * wm * sm
+                for b in range(n):
+                    J[a, ns + 1 + b] = Qs[a, b]
+                r = n + a
+                for i in range(n):
+                    s = g * Sf[a, i]
+                    J[r, i] = s
+                    J[r, n + i] = -s
+                for q in range(ns, 3 * n + 1):
+                    J[r, q] = 0.0
+            tria(J, 2 * n, 3 * n + 1, v)
+            # G = L21 L11⁻¹;  x_s = x_f + G (x_s' - x⁻);  S_s = tria([L22, G S_s'])
+            for a in range(n):
+                e[a] = xs[a] - seg_xpr[l, a]
+                for b in range(n):
+                    B[a, b] = Ss[a, b]
+            solve_lower_vec(J, 0, 0, n, e)
+            solve_lower_mat(J, 0, 0, n, B, n)
+            for a in range(n):
+                r = n + a
+                dx = 0.0
+                for t in range(n):
+                    dx += J[r, t] * e[t]
+                e_a = seg_xf[l, a] + dx
+                v[a] = e_a
+                for b in range(n):
+                    K2[a, b] = J[r, n + b]
+                for b in range(n):
+                    s = 0.0
+                    for t in range(b, n):  # B is lower triangular
+                        s += J[r, t] * B[t, b]
+                    K2[a, n + b] = s
+            xn = np.empty(n)
+            for a in range(n):
+                xn[a] = v[a]
+            tria(K2, n, 2 * n, v)
+            ok = all_finite(K2, n, n)
+            for a in range(n):
+                if not np.isfinite(xn[a]):
+                    ok = False
+            if ok:
+                for a in range(n):
+                    xs[a] = xn[a]
+                    for b in range(n):
+                        Ss[a, b] = K2[a, b] if b <= a else 0.0
+            else:
+                stats[SMOOTHER_FALLBACKS] += 1
+        if not ok:
+            for a in range(n):
+                xs[a] = seg_xf[l, a]
+                for b in range(n):
+                    Ss[a, b] = Sf[a, b]
+        row_norms(Ss, n, std)
+        for a in range(n):
+            out_x[l, a] = xs[a]
+            out_std[l, a] = std[a]
