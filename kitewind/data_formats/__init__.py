@@ -1,6 +1,17 @@
 """Readers and writers of flight logs and lidar files, and the common timeline."""
 
+from .csv_log import read_csv, write_csv
+from .detect import FORMATS, detect_format, read_log
+from .example import example_log_path, make_example_log
 from .flightlog import FlightLog, Site
+from .kitepower import read_kitepower
+from .mcap_log import read_mcap, write_mcap
 from .systems import System, list_presets, load_system
+from .timeline import Timeline, build_timeline
 
 __all__ = ["FlightLog", "Site", "System", "list_presets", "load_system"]
+__all__ += [
+    "FORMATS", "Timeline", "build_timeline", "detect_format", "example_log_path",
+    "make_example_log", "read_csv", "read_kitepower", "read_log", "read_mcap", "write_csv",
+    "write_mcap",
+]

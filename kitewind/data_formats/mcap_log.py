@@ -1,0 +1,477 @@
+"""kitewind MCAP format, version 1: reader and writer.
+
+One topic per stream, ``/kitewind/<stream>``, JSON messages described by JSON schemas
+(``jsonschema`` encoding, so Foxglove decodes and plots them). To keep reading fast, a
+message carries a *block* of samples (by default all samples of one stream within one
+second) as parallel arrays: ``{"time": [ns, ...], "tether_length": [m, ...], ...}``. The
+message's ``log_time`` and ``publish_time`` are the first sample's time. Missing values
+(NaN) are JSON ``null``; infinities are the JSON number ``1e999``. A writer option
+``block_seconds=None`` writes one message per sample with scalar fields instead; the reader
+takes both.
+
+Metadata records: ``kitewind.format`` (``version``, the stream layout, the log's free-form
+metadata), ``kitewind.site`` and ``kitewind.system`` (one key per field, values JSON-encoded).
+They are written before the first chunk, so a truncated file keeps them.
+
+See ``docs/log-format.md`` for the full description.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import struct
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..exceptions import FormatError, KitewindError, KitewindWarning
+from ..nomenclature import STREAMS
+from ._streams import check_streams, coerce, dtype_name, make_frame, time_ns
+from .flightlog import FlightLog, Site
+from .systems import System
+
+#: First bytes of every MCAP file.
+MAGIC: bytes = b"\x89MCAP0\r\n"
+#: Version of the kitewind MCAP layout written by :func:`write_mcap`.
+FORMAT_VERSION: str = "1"
+#: Topic prefix of kitewind streams.
+TOPIC_PREFIX: str = "/kitewind/"
+#: Default length of the block of samples carried by one message. [s]
+BLOCK_SECONDS: float = 1.0
+#: Uncompressed chunk size of the writer. [bytes]
+CHUNK_SIZE: int = 1024 * 1024
+
+_UNITS = {v.name: (v.unit, v.description) for vs in STREAMS.values() for v in vs}
+_JSON_TYPES = {"float64": ["number", "null"], "int64": "integer", "str": ["string", "null"]}
+
+
+# --------------------------------------------------------------------------- writer
+
+
+def _schema(stream: str, columns: dict[str, str], *, blocked: bool) -> bytes:
+    def wrap(item: dict[str, Any]) -> dict[str, Any]:
+        return {"type": "array", "items": item} if blocked else item
+
+    props: dict[str, Any] = {
+        "time": wrap({"type": "integer"})
+        | {"description": "Sample time, nanoseconds since 1970-01-01 UTC [ns]"}
+    }
+    for name, dtype in columns.items():
+        unit, text = _UNITS.get(name, ("", name))
+        props[name] = wrap({"type": _JSON_TYPES[dtype]}) | {
+            "description": f"{text} [{unit}]" if unit else text,
+            "x-kitewind-dtype": dtype,
+            "x-kitewind-unit": unit,
+        }
+    schema = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": f"kitewind.{stream}",
+        "description": f"kitewind stream {stream!r}, format version {FORMAT_VERSION}"
+        + (" (blocks of samples as arrays)" if blocked else " (one sample per message)"),
+        "type": "object",
+        "properties": props,
+        "required": ["time", *columns],
+    }
+    return json.dumps(schema).encode()
+
+
+def _json_array(values: np.ndarray, dtype: str) -> str:
+    if dtype == "float64":
+        finite = np.isfinite(values)
+        if finite.all():
+            return json.dumps(values.tolist())
+        items = [None if x != x else x for x in values.tolist()]
+        text = json.dumps(items)
+        return text.replace("Infinity", "1e999")  # valid JSON number, reads back as inf
+    if dtype == "int64":
+        return json.dumps(values.tolist())
+    return json.dumps([None if (isinstance(x, float) and x != x) or x is None else str(x)
+                       for x in values.tolist()])
+
+
+def _json_scalar(value: Any, dtype: str) -> str:
+    if dtype == "float64":
+        v = float(value)
+        if v != v:
+            return "null"
+        if math.isinf(v):
+            return "1e999" if v > 0 else "-1e999"
+        return repr(v)
+    if dtype == "int64":
+        return str(int(value))
+    if value is None or (isinstance(value, float) and value != value):
+        return "null"
+    return json.dumps(str(value))
+
+
+def write_mcap(
+    log: FlightLog,
+    path: str | Path,
+    *,
+    block_seconds: float | None = BLOCK_SECONDS,
+    compression: str = "zstd",
+) -> Path:
+    """Write a flight log as a kitewind MCAP (format version 1).
+
+    Parameters
+    ----------
+    log : FlightLog
+        The log to write.
+    path : str or Path
+        Output file (overwritten).
+    block_seconds : float or None, optional
+        Length of the block of samples per message. [s] ``None`` writes one message per
+        sample with scalar fields (bigger and slower to read, simplest to plot).
+    compression : {"zstd", "lz4", "none"}, optional
+        Chunk compression.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    ConfigurationError
+        On an invalid ``block_seconds`` or ``compression``.
+    """
+    from mcap.writer import CompressionType, Writer
+
+    from ..exceptions import ConfigurationError
+
+    if block_seconds is not None and not (block_seconds > 0 and math.isfinite(block_seconds)):
+        raise ConfigurationError(f"block_seconds must be positive or None, got {block_seconds!r}")
+    try:
+        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
+                "none": CompressionType.NONE}[compression]
+    except KeyError:
+        raise ConfigurationError(
+            f"compression must be zstd, lz4 or none, got {compression!r}"
+        ) from None
+    path = Path(path)
+    layout = {s: {c: dtype_name(f[c]) for c in f.columns} for s, f in log.streams.items()}
+    blocked = block_seconds is not None
+
+    # Blocks of every stream, ordered by their first sample's time (Foxglove likes order).
+    starts = [f.index[0] for f in log.streams.values() if len(f)]
+    t_origin = int(min(starts).value) if starts else 0
+    jobs: list[tuple[int, int, str, int, int]] = []  # (log_time, order, stream, i0, i1)
+    times: dict[str, np.ndarray] = {}
+    for order, (stream, frame) in enumerate(log.streams.items()):
+        t = time_ns(frame.index)
+        times[stream] = t
+        if not len(t):
+            continue
+        if blocked:
+            block = np.floor((t - t_origin) / (block_seconds * 1e9)).astype(np.int64)
+            edges = np.r_[0, np.flatnonzero(np.diff(block)) + 1, len(t)]
+        else:
+            edges = np.arange(len(t) + 1)
+        jobs.extend((int(t[a]), order, stream, int(a), int(b))
+                    for a, b in zip(edges[:-1], edges[1:], strict=True))
+    jobs.sort()
+
+    with open(path, "wb") as fh:
+        writer = Writer(fh, chunk_size=CHUNK_SIZE, compression=comp)
+        writer.start(profile="", library=f"kitewind mcap v{FORMAT_VERSION}")
+        writer.add_metadata(
+            "kitewind.format",
+            {
+                "version": FORMAT_VERSION,
+                "streams": json.dumps(layout),
+                "block_seconds": json.dumps(block_seconds),
+                "metadata": json.dumps(log.metadata, default=str),
+            },
+        )
+        writer.add_metadata(
+            "kitewind.site", {k: json.dumps(v) for k, v in log.site.to_dict().items()}
+        )
+        writer.add_metadata(
+            "kitewind.system", {k: json.dumps(v) for k, v in log.system.to_dict().items()}
+        )
+        channels = {}
+        for stream, columns in layout.items():
+            schema_id = writer.register_schema(
+                name=f"kitewind.{stream}", encoding="jsonschema",
+                data=_schema(stream, columns, blocked=blocked),
+            )
+            channels[stream] = writer.register_channel(
+                topic=TOPIC_PREFIX + stream, message_encoding="json", schema_id=schema_id,
+                metadata={"kitewind.format_version": FORMAT_VERSION},
+            )
+        arrays = {s: {c: f[c].to_numpy() for c in f.columns} for s, f in log.streams.items()}
+        for seq, (log_time, _, stream, a, b) in enumerate(jobs):
+            cols = layout[stream]
+            if blocked:
+                parts = [f'"time":{json.dumps(times[stream][a:b].tolist())}']
+                parts += [f"{json.dumps(c)}:{_json_array(arrays[stream][c][a:b], d)}"
+                          for c, d in cols.items()]
+            else:
+                parts = [f'"time":{int(times[stream][a])}']
+                parts += [f"{json.dumps(c)}:{_json_scalar(arrays[stream][c][a], d)}"
+                          for c, d in cols.items()]
+            data = ("{" + ",".join(parts) + "}").encode()
+            writer.add_message(channels[stream], log_time=log_time, data=data,
+                               publish_time=log_time, sequence=seq & 0xFFFFFFFF)
+        writer.finish()
+    return path
+
+
+# --------------------------------------------------------------------------- reader
+
+
+class _Collector:
+    """Accumulates decoded blocks per stream and column."""
+
+    def __init__(self) -> None:
+        self.layout: dict[str, dict[str, str]] = {}
+        self.parts: dict[str, dict[str, list[np.ndarray]]] = {}
+        self.messages = 0
+        self.last_time: int | None = None
+
+    def add(self, stream: str, payload: bytes, *, where: str) -> None:
+        try:
+            msg = json.loads(payload)
+        except (ValueError, RecursionError) as exc:
+            raise FormatError(f"{where}: message is not JSON: {exc}") from None
+        if not isinstance(msg, dict) or "time" not in msg:
+            raise FormatError(f"{where}: message must be a JSON object with a 'time' field")
+        layout = self.layout.get(stream)
+        if layout is None:
+            raise FormatError(f"{where}: stream {stream!r} is not in the file's stream layout")
+        parts = self.parts.setdefault(stream, {c: [] for c in ["time", *layout]})
+        t = msg["time"]
+        scalar = not isinstance(t, list)
+        t_list = [t] if scalar else t
+        try:
+            t_arr = np.asarray(t_list, dtype=np.int64)
+        except (ValueError, TypeError, OverflowError):
+            raise FormatError(f"{where}: 'time' must be integer nanoseconds") from None
+        if t_arr.ndim != 1:
+            raise FormatError(f"{where}: 'time' must be a flat array")
+        n = len(t_arr)
+        new = {"time": t_arr}
+        for column, dtype in layout.items():
+            if column not in msg:
+                raise FormatError(f"{where}: field {column!r} is missing")
+            raw = msg[column]
+            values = [raw] if scalar else raw
+            if not isinstance(values, list) or len(values) != n:
+                raise FormatError(f"{where}: field {column!r} must have {n} value(s) like 'time'")
+            if dtype == "float64":
+                try:
+                    arr = np.array(values, dtype=np.float64)
+                except (TypeError, ValueError):
+                    arr = coerce([math.nan if v is None else v for v in values], dtype,
+                                 where=f"{where}: field {column!r}")
+                if arr.ndim != 1:
+                    raise FormatError(f"{where}: field {column!r} must be a flat array")
+            else:
+                if dtype == "str" and any(not (v is None or isinstance(v, str)) for v in values):
+                    raise FormatError(f"{where}: field {column!r} must hold strings or null")
+                arr = coerce(values, dtype, where=f"{where}: field {column!r}")
+            new[column] = arr
+        for column, arr in new.items():
+            parts[column].append(arr)
+        self.messages += 1
+        if n:
+            self.last_time = int(t_arr[-1])
+
+    def frames(self, layout: dict[str, dict[str, str]]) -> dict[str, pd.DataFrame]:
+        out = {}
+        for stream in {**layout, **self.layout}:
+            cols = layout.get(stream, self.layout.get(stream, {}))
+            parts = self.parts.get(stream)
+            if parts is None:
+                empty = {c: coerce([], d, where=stream) for c, d in cols.items()}
+                out[stream] = make_frame(np.empty(0, np.int64), empty)
+                continue
+            t = np.concatenate(parts.pop("time"))
+            columns = {}
+            for c in cols:
+                chunks = parts.pop(c, None)
+                columns[c] = np.concatenate(chunks) if chunks else coerce([], cols[c], where=c)
+            out[stream] = make_frame(t, columns)
+        return out
+
+
+def _records(data: bytes, *, where: str) -> Iterator[tuple[int, int, Any]]:
+    """Yield ``(offset, end, record)`` of the top-level records; raise on corruption."""
+    from mcap.stream_reader import StreamReader
+
+    buf = io.BytesIO(data)
+    reader = StreamReader(buf, emit_chunks=True, validate_crcs=True,
+                          record_size_limit=len(data))
+    offset = buf.tell()
+    for record in reader.records:
+        yield offset, buf.tell(), record
+        offset = buf.tell()
+
+
+def _chunk_records(chunk: Any) -> list:
+    from mcap.stream_reader import breakup_chunk
+
+    return breakup_chunk(chunk, validate_crc=True)
+
+
+def _lost_chunk_span(data: bytes, offset: int) -> tuple[int, int] | None:
+    """Message time span in the header of a cut-off chunk record at ``offset``, if readable."""
+    try:
+        opcode = data[offset]
+        if opcode != 0x06:  # Chunk
+            return None
+        start, end = struct.unpack_from("<QQ", data, offset + 9)
+        return start, end
+    except (IndexError, struct.error):
+        return None
+
+
+def _layout(fmt: dict[str, str], *, source: str) -> dict[str, dict[str, str]]:
+    """Stream layout ``{stream: {column: dtype}}`` from the ``kitewind.format`` record."""
+    version = fmt.get("version")
+    if version != FORMAT_VERSION:
+        raise FormatError(
+            f"{source}: kitewind MCAP version {version!r} not supported (reads {FORMAT_VERSION})"
+        )
+    try:
+        layout = json.loads(fmt.get("streams", "{}"))
+    except (ValueError, RecursionError):
+        layout = None
+    if not isinstance(layout, dict) or not all(
+        isinstance(v, dict) and all(isinstance(d, str) and d in _JSON_TYPES for d in v.values())
+        for v in layout.values()
+    ):
+        raise FormatError(f"{source}: kitewind.format 'streams' is malformed")
+    return layout
+
+
+def read_mcap(path: str | Path) -> FlightLog:
+    """Read a kitewind MCAP file (format version 1).
+
+    A file cut off in the middle (for example a logger that lost power) is read up to the
+    last intact chunk; a :class:`~kitewind.exceptions.KitewindWarning` says how many bytes
+    and which time span were lost, and ``log.metadata["truncated"]`` records it.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.mcap`` file.
+
+    Returns
+    -------
+    FlightLog
+        Streams with their own samples, site, system and the writer's metadata.
+
+    Raises
+    ------
+    FormatError
+        If the file is empty, not MCAP, not a kitewind MCAP, or corrupt before any stream
+        data could be read.
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    return _parse_mcap(data, source=str(path))
+
+
+def _parse_mcap(data: bytes, *, source: str) -> FlightLog:
+    from mcap.records import Channel, Chunk, DataEnd, Message, Metadata, Schema
+
+    if not data:
+        raise FormatError(f"{source}: file is empty (0 bytes)")
+    if not data.startswith(MAGIC):
+        raise FormatError(f"{source}: not an MCAP file (missing magic bytes {MAGIC!r})")
+    meta: dict[str, dict[str, str]] = {}
+    schemas: dict[int, Any] = {}
+    channels: dict[int, Any] = {}
+    collector = _Collector()
+    good_end = len(MAGIC)
+    failure: str | None = None
+    saw_data_end = False
+
+    def handle(record: Any, where: str) -> None:
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message):
+            channel = channels.get(record.channel_id)
+            if channel is None:
+                raise FormatError(f"{where}: message on unknown channel {record.channel_id}")
+            if not channel.topic.startswith(TOPIC_PREFIX):
+                return
+            stream = channel.topic[len(TOPIC_PREFIX):]
+            collector.add(stream, record.data, where=f"{where}, topic {channel.topic}")
+
+    try:
+        for offset, end, record in _records(data, where=source):
+            where = f"{source}: record at byte {offset}"
+            if isinstance(record, Chunk):
+                for inner in _chunk_records(record):
+                    handle(inner, where)
+            elif isinstance(record, Metadata):
+                meta[record.name] = dict(record.metadata)
+                if record.name == "kitewind.format":
+                    collector.layout = _layout(meta[record.name], source=source)
+            elif isinstance(record, DataEnd):
+                saw_data_end = True
+            else:
+                handle(record, where)
+            good_end = end
+            if saw_data_end:
+                break  # the summary section repeats what we have
+    except KitewindError as exc:
+        failure = str(exc)
+    except Exception as exc:  # noqa: BLE001 - any corruption of the byte stream
+        failure = f"{type(exc).__name__}: {exc}"
+
+    fmt = meta.get("kitewind.format")
+    if fmt is None:
+        if failure and not collector.messages:
+            raise FormatError(f"{source}: corrupt or truncated MCAP before any data ({failure})")
+        raise FormatError(
+            f"{source}: an MCAP file but not a kitewind log (no 'kitewind.format' metadata)"
+        )
+    try:
+        layout = _layout(fmt, source=source)
+        log_meta = json.loads(fmt.get("metadata", "{}"))
+        if not isinstance(log_meta, dict):
+            raise FormatError(f"{source}: kitewind.format 'metadata' must be an object")
+        site = Site.from_dict({k: json.loads(v) for k, v in meta.get("kitewind.site", {}).items()})
+        system_raw = {k: json.loads(v) for k, v in meta.get("kitewind.system", {}).items()}
+        system = System.from_dict(system_raw, source=source) if system_raw else System()
+        streams = collector.frames(layout)
+    except KitewindError:
+        raise
+    except (ValueError, TypeError, KeyError, AttributeError, RecursionError) as exc:
+        raise FormatError(f"{source}: malformed kitewind metadata: {exc}") from None
+
+    metadata = dict(log_meta)
+    if failure is not None:
+        lost = len(data) - good_end
+        span = _lost_chunk_span(data, good_end)
+        last = (pd.Timestamp(collector.last_time, unit="ns", tz="UTC").isoformat()
+                if collector.last_time is not None else "the start")
+        detail = ""
+        if span is not None and span[1] >= span[0] > 0:
+            detail = (f"; the damaged chunk held samples from "
+                      f"{pd.Timestamp(span[0], unit='ns', tz='UTC').isoformat()} to "
+                      f"{pd.Timestamp(span[1], unit='ns', tz='UTC').isoformat()} "
+                      f"({(span[1] - span[0]) / 1e9:.3g} s)")
+        warnings.warn(
+            f"{source}: truncated or corrupt MCAP: read {collector.messages} message(s) up to "
+            f"{last}; lost {lost} of {len(data)} bytes ({100 * lost / len(data):.1f} %) "
+            f"after byte {good_end}{detail} ({failure})",
+            KitewindWarning,
+            stacklevel=2,
+        )
+        metadata["truncated"] = {"bytes_lost": lost, "bytes_total": len(data),
+                                 "last_sample": last, "reason": failure}
+    streams = check_streams(streams, source=source)
+    return FlightLog(streams=streams, site=site, system=system, format="kitewind-mcap",
+                     source=source, metadata=metadata)
