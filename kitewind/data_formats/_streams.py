@@ -185,7 +185,7 @@ def check_streams(streams: dict[str, pd.DataFrame], *, source: str) -> dict[str,
                 stacklevel=3,
             )
         period = median_period(frame.index)
-        runs = []
+        runs: list[tuple[str, str]] = []
         for column in frame.columns:
             if frame[column].dtype.kind != "f":
                 continue
@@ -193,7 +193,11 @@ def check_streams(streams: dict[str, pd.DataFrame], *, source: str) -> dict[str,
             count, longest = nan_runs(values)
             if count:
                 span = f" = {longest * period:.3g} s" if math.isfinite(period) else ""
-                runs.append(f"{column} ({count} run(s), longest {longest} sample(s){span})")
+                text = f"{count} run(s), longest {longest} sample(s){span}"
+                if runs and runs[-1][1] == text:  # same pattern as the previous column
+                    runs[-1] = (f"{runs[-1][0]}, {column}", text)
+                else:
+                    runs.append((column, text))
             if column in ANGLE_VARIABLES and len(values):
                 with np.errstate(invalid="ignore"):
                     peak = np.nanmax(np.abs(values)) if np.isfinite(values).any() else 0.0
@@ -206,7 +210,8 @@ def check_streams(streams: dict[str, pd.DataFrame], *, source: str) -> dict[str,
                     )
         if runs:
             warnings.warn(
-                f"{source}: stream {name!r}: NaN runs in " + "; ".join(runs),
+                f"{source}: stream {name!r}: NaN runs in "
+                + "; ".join(f"{cols} ({text})" for cols, text in runs),
                 KitewindWarning,
                 stacklevel=3,
             )

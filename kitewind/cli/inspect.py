@@ -1,0 +1,156 @@
+"""``kitewind inspect LOG``: what is in a flight log."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from ._common import handle_errors
+
+#: A gap is a step longer than this many nominal sample periods.
+GAP_FACTOR: float = 2.0
+
+
+def summarize(log: Any) -> dict[str, Any]:
+    """Plain-data summary of a :class:`~kitewind.data_formats.FlightLog` (for text and JSON).
+
+    Per stream: nominal rate [Hz], sample count, first/last sample [UTC], gaps (steps longer
+    than :data:`GAP_FACTOR` nominal periods: count and longest [s]) and the NaN share of each
+    variable [-].
+    """
+    import numpy as np
+
+    from ..data_formats._streams import median_period, time_ns
+
+    streams = {}
+    for name, frame in log.streams.items():
+        period = median_period(frame.index)
+        entry: dict[str, Any] = {
+            "samples": len(frame),
+            "rate_hz": round(1.0 / period, 6) if math.isfinite(period) and period > 0 else None,
+            "start": frame.index[0].isoformat() if len(frame) else None,
+            "end": frame.index[-1].isoformat() if len(frame) else None,
+        }
+        if len(frame) > 1 and math.isfinite(period) and period > 0:
+            d = np.diff(time_ns(frame.index)) / 1e9
+            gaps = d[d > GAP_FACTOR * period]
+            entry["gaps"] = {"count": int(len(gaps)),
+                             "longest_s": float(gaps.max()) if len(gaps) else 0.0}
+        else:
+            entry["gaps"] = {"count": 0, "longest_s": 0.0}
+        entry["nan_share"] = {
+            c: round(float(frame[c].isna().mean()), 6) if len(frame) else 0.0
+            for c in frame.columns
+        }
+        streams[name] = entry
+    nonempty = any(len(f) for f in log.streams.values())
+    summary: dict[str, Any] = {
+        "source": log.source,
+        "format": log.format,
+        "start": log.start.isoformat() if nonempty else None,
+        "end": log.end.isoformat() if nonempty else None,
+        "duration_s": log.duration if nonempty else 0.0,
+        "streams": streams,
+        "site": log.site.to_dict(),
+        "system": {k: v for k, v in log.system.to_dict().items()
+                   if k not in ("sensor_noise", "process_noise")},
+    }
+    if log.format == "kitepower-csv":
+        summary["cycles"] = log.metadata.get("cycles")
+        summary["cycle_boundary_rows"] = log.metadata.get("cycle_boundary_rows")
+    if "truncated" in log.metadata:
+        summary["truncated"] = log.metadata["truncated"]
+    if "derived" in log.metadata:
+        summary["derived"] = log.metadata["derived"]
+    return summary
+
+
+def _duration(seconds: float) -> str:
+    if seconds >= 3600:
+        h, rest = divmod(int(round(seconds)), 3600)
+        return f"{seconds / 3600:.1f} h ({h}:{rest // 60:02d}:{rest % 60:02d}, {seconds:.1f} s)"
+    if seconds >= 60:
+        return f"{seconds / 60:.2f} min ({seconds:.1f} s)"
+    return f"{seconds:.3f} s"
+
+
+def _text(summary: dict[str, Any]) -> str:
+    site = summary["site"]
+    system = summary["system"]
+    lines = [
+        f"log:       {summary['source']}",
+        f"format:    {summary['format']}",
+        f"duration:  {_duration(summary['duration_s'])}",
+        f"start:     {summary['start']} (UTC)",
+        f"end:       {summary['end']} (UTC)",
+    ]
+    if "cycles" in summary:
+        lines.append(f"cycles:    {summary['cycles']} (one per file; "
+                     f"{summary['cycle_boundary_rows']} boundary sample(s) shared by "
+                     "consecutive files kept once)")
+    azimuth = site["x_axis_azimuth"]
+    lines.append(
+        f"site:      {site['name']!r}  lat {site['latitude']:.4f} deg  "
+        f"lon {site['longitude']:.4f} deg  elevation {site['elevation']:g} m  "
+        f"+x axis {math.degrees(azimuth):.1f} deg from north"
+        + (f"  anemometer {site['anemometer_height']:g} m"
+           if site.get("anemometer_height") is not None else "")
+    )
+    lines.append(
+        f"system:    {system['name']}  kite {system['kite_mass']:g} kg, "
+        f"{system['kite_area']:g} m^2  tether {system['tether_diameter'] * 1000:g} mm"
+    )
+    lines.append("streams:")
+    for name, s in summary["streams"].items():
+        rate = f"{s['rate_hz']:g} Hz" if s["rate_hz"] else "-"
+        gaps = s["gaps"]
+        gap_text = (f"{gaps['count']} gap(s), longest {gaps['longest_s']:.3g} s"
+                    if gaps["count"] else "no gaps")
+        lines.append(f"  {name:<18} {rate:>10}  {s['samples']:>9} samples  {gap_text}")
+        for column, share in s["nan_share"].items():
+            lines.append(f"      {column:<28} NaN {100 * share:6.2f} %")
+    if "truncated" in summary:
+        t = summary["truncated"]
+        lines.append(f"truncated: lost {t['bytes_lost']} of {t['bytes_total']} bytes after "
+                     f"{t['last_sample']}")
+    if "derived" in summary:
+        lines.append("derived:")
+        lines += [f"  {k}: {v}" for k, v in summary["derived"].items()]
+    return "\n".join(lines)
+
+
+@handle_errors
+def command(
+    log: Annotated[Path, typer.Argument(help="Flight log: .mcap, .csv, or a folder of "
+                                             "Kitepower cycle CSVs.")],
+    json_output: Annotated[bool, typer.Option("--json", help="Print one JSON object "
+                                                            "(SI units: s, Hz, rad, m).")] = False,
+    format: Annotated[  # noqa: A002
+        str | None,
+        typer.Option("--format", help="Force the format: kitewind-mcap, kitewind-csv or "
+                                      "kitepower-csv (default: detect)."),
+    ] = None,
+) -> None:
+    """Summarise a flight log: format, duration, start/end (UTC), each stream's rate [Hz],
+    sample count, gaps [s], NaN share per variable, site and system."""
+    from ..data_formats import read_log
+
+    summary = summarize(read_log(log, format=format))
+    if json_output:
+        typer.echo(json.dumps(_nan_to_none(summary), indent=2, default=str, allow_nan=False))
+    else:
+        typer.echo(_text(summary))
+
+
+def _nan_to_none(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_nan_to_none(v) for v in obj]
+    return obj
