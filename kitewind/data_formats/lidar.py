@@ -609,6 +609,7 @@ def resample_profile(
     met.index = frame.index
     metadata = dict(profile.metadata)
     metadata["resampled_from"] = str(profile.averaging_period)
+    metadata.setdefault("file_labelling", profile.labelling)
     return replace(
         profile,
         data=frame,
@@ -755,7 +756,8 @@ def read_lidar(
         if format is None:
             raise UnknownFormatError(
                 f"{path}: not a recognised lidar file (tried {', '.join(LIDAR_FORMATS)}); "
-                "pass format=... (CLI: convert to the tidy CSV 'interval_start,interval_end,"
+                "pass format=... (CLI: --lidar-format) or convert to the tidy CSV "
+                "'interval_start,interval_end,"
                 "height,wind_speed,wind_direction')"
             )
     if format not in formats:

@@ -54,7 +54,10 @@ def synthetic_estimate(
     u = np.array(
         [np.interp(z, hs, speed_tab.iloc[i].to_numpy()) for z, i in zip(height, idx, strict=True)]
     )
-    d = dir_tab.iloc[idx, 0].to_numpy()
+    rad_tab = np.deg2rad(dir_tab.to_numpy())
+    su = np.array([np.interp(z, hs, np.sin(rad_tab[i])) for z, i in zip(height, idx, strict=True)])
+    cu = np.array([np.interp(z, hs, np.cos(rad_tab[i])) for z, i in zip(height, idx, strict=True)])
+    d = np.rad2deg(np.arctan2(su, cu))
     d = np.mod(d + direction_bias, 360.0)
     u = u + speed_bias
     rad = np.deg2rad(d)
