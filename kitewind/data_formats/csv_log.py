@@ -52,6 +52,9 @@ REQUIRED_COLUMNS: tuple[str, ...] = (TIME_COLUMN,)
 #: Text of a missing value that is still a sample (empty text = no sample).
 NAN_TEXT: str = "NaN"
 
+#: Canonical variables that hold text (labels); every other variable is a number.
+LABEL_VARIABLES: frozenset[str] = frozenset({"flight_phase"})
+
 _CANONICAL = {v.name for vs in STREAMS.values() for v in vs}
 
 
@@ -297,12 +300,8 @@ def _parse_text(text: str, *, source: str) -> FlightLog:
         for csv_name, variable, dtype in cols:
             values = cells[csv_name][rows]
             where = f"{source}: column {csv_name!r}"
-            if dtype is None:  # plain CSV: numbers if they parse, else labels
-                dtype = "float64"
-                try:
-                    _floats(values, where=where)
-                except FormatError:
-                    dtype = "str"
+            if dtype is None:  # plain CSV: labels for text variables, numbers otherwise
+                dtype = "str" if variable in LABEL_VARIABLES else "float64"
             if dtype == "float64":
                 columns[variable] = _floats(values, where=where, rows=rows,
                                             first_line=first_line)

@@ -25,7 +25,7 @@ import struct
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 import pandas as pd
@@ -112,19 +112,19 @@ def _json_scalar(value: Any, dtype: str) -> str:
 
 def write_mcap(
     log: FlightLog,
-    path: str | Path,
+    path: str | Path | BinaryIO,
     *,
     block_seconds: float | None = BLOCK_SECONDS,
     compression: str = "zstd",
-) -> Path:
+) -> Path | None:
     """Write a flight log as a kitewind MCAP (format version 1).
 
     Parameters
     ----------
     log : FlightLog
         The log to write.
-    path : str or Path
-        Output file (overwritten).
+    path : str, Path or binary file object
+        Output file (overwritten) or an open binary stream.
     block_seconds : float or None, optional
         Length of the block of samples per message. [s] ``None`` writes one message per
         sample with scalar fields (bigger and slower to read, simplest to plot).
@@ -133,15 +133,15 @@ def write_mcap(
 
     Returns
     -------
-    Path
-        The written file.
+    Path or None
+        The written file (``None`` when writing to a stream).
 
     Raises
     ------
     ConfigurationError
         On an invalid ``block_seconds`` or ``compression``.
     """
-    from mcap.writer import CompressionType, Writer
+    from mcap.writer import CompressionType
 
     from ..exceptions import ConfigurationError
 
@@ -154,13 +154,14 @@ def write_mcap(
         raise ConfigurationError(
             f"compression must be zstd, lz4 or none, got {compression!r}"
         ) from None
-    path = Path(path)
     layout = {s: {c: dtype_name(f[c]) for c in f.columns} for s, f in log.streams.items()}
     blocked = block_seconds is not None
 
     # Blocks of every stream, ordered by their first sample's time (Foxglove likes order).
     starts = [f.index[0] for f in log.streams.values() if len(f)]
     t_origin = int(min(starts).value) if starts else 0
+    if t_origin < 0:
+        raise FormatError("MCAP log times are unsigned: samples before 1970 cannot be written")
     jobs: list[tuple[int, int, str, int, int]] = []  # (log_time, order, stream, i0, i1)
     times: dict[str, np.ndarray] = {}
     for order, (stream, frame) in enumerate(log.streams.items()):
@@ -177,50 +178,64 @@ def write_mcap(
                     for a, b in zip(edges[:-1], edges[1:], strict=True))
     jobs.sort()
 
+    if hasattr(path, "write"):
+        _write(path, log, layout, jobs, times, channels_comp=comp, blocked=blocked,
+               block_seconds=block_seconds)
+        return None
+    path = Path(path)
     with open(path, "wb") as fh:
-        writer = Writer(fh, chunk_size=CHUNK_SIZE, compression=comp)
-        writer.start(profile="", library=f"kitewind mcap v{FORMAT_VERSION}")
-        writer.add_metadata(
-            "kitewind.format",
-            {
-                "version": FORMAT_VERSION,
-                "streams": json.dumps(layout),
-                "block_seconds": json.dumps(block_seconds),
-                "metadata": json.dumps(log.metadata, default=str),
-            },
-        )
-        writer.add_metadata(
-            "kitewind.site", {k: json.dumps(v) for k, v in log.site.to_dict().items()}
-        )
-        writer.add_metadata(
-            "kitewind.system", {k: json.dumps(v) for k, v in log.system.to_dict().items()}
-        )
-        channels = {}
-        for stream, columns in layout.items():
-            schema_id = writer.register_schema(
-                name=f"kitewind.{stream}", encoding="jsonschema",
-                data=_schema(stream, columns, blocked=blocked),
-            )
-            channels[stream] = writer.register_channel(
-                topic=TOPIC_PREFIX + stream, message_encoding="json", schema_id=schema_id,
-                metadata={"kitewind.format_version": FORMAT_VERSION},
-            )
-        arrays = {s: {c: f[c].to_numpy() for c in f.columns} for s, f in log.streams.items()}
-        for seq, (log_time, _, stream, a, b) in enumerate(jobs):
-            cols = layout[stream]
-            if blocked:
-                parts = [f'"time":{json.dumps(times[stream][a:b].tolist())}']
-                parts += [f"{json.dumps(c)}:{_json_array(arrays[stream][c][a:b], d)}"
-                          for c, d in cols.items()]
-            else:
-                parts = [f'"time":{int(times[stream][a])}']
-                parts += [f"{json.dumps(c)}:{_json_scalar(arrays[stream][c][a], d)}"
-                          for c, d in cols.items()]
-            data = ("{" + ",".join(parts) + "}").encode()
-            writer.add_message(channels[stream], log_time=log_time, data=data,
-                               publish_time=log_time, sequence=seq & 0xFFFFFFFF)
-        writer.finish()
+        _write(fh, log, layout, jobs, times, channels_comp=comp, blocked=blocked,
+               block_seconds=block_seconds)
     return path
+
+
+def _write(fh: BinaryIO, log: FlightLog, layout: dict[str, dict[str, str]], jobs: list,
+           times: dict[str, np.ndarray], *, channels_comp: Any, blocked: bool,
+           block_seconds: float | None) -> None:
+    from mcap.writer import Writer
+
+    writer = Writer(fh, chunk_size=CHUNK_SIZE, compression=channels_comp)
+    writer.start(profile="", library=f"kitewind mcap v{FORMAT_VERSION}")
+    writer.add_metadata(
+        "kitewind.format",
+        {
+            "version": FORMAT_VERSION,
+            "streams": json.dumps(layout),
+            "block_seconds": json.dumps(block_seconds),
+            "metadata": json.dumps(log.metadata, default=str),
+        },
+    )
+    writer.add_metadata(
+        "kitewind.site", {k: json.dumps(v) for k, v in log.site.to_dict().items()}
+    )
+    writer.add_metadata(
+        "kitewind.system", {k: json.dumps(v) for k, v in log.system.to_dict().items()}
+    )
+    channels = {}
+    for stream, columns in layout.items():
+        schema_id = writer.register_schema(
+            name=f"kitewind.{stream}", encoding="jsonschema",
+            data=_schema(stream, columns, blocked=blocked),
+        )
+        channels[stream] = writer.register_channel(
+            topic=TOPIC_PREFIX + stream, message_encoding="json", schema_id=schema_id,
+            metadata={"kitewind.format_version": FORMAT_VERSION},
+        )
+    arrays = {s: {c: f[c].to_numpy() for c in f.columns} for s, f in log.streams.items()}
+    for seq, (log_time, _, stream, a, b) in enumerate(jobs):
+        cols = layout[stream]
+        if blocked:
+            parts = [f'"time":{json.dumps(times[stream][a:b].tolist())}']
+            parts += [f"{json.dumps(c)}:{_json_array(arrays[stream][c][a:b], d)}"
+                      for c, d in cols.items()]
+        else:
+            parts = [f'"time":{int(times[stream][a])}']
+            parts += [f"{json.dumps(c)}:{_json_scalar(arrays[stream][c][a], d)}"
+                      for c, d in cols.items()]
+        data = ("{" + ",".join(parts) + "}").encode()
+        writer.add_message(channels[stream], log_time=log_time, data=data,
+                           publish_time=log_time, sequence=seq & 0xFFFFFFFF)
+    writer.finish()
 
 
 # --------------------------------------------------------------------------- reader
@@ -351,7 +366,7 @@ def _layout(fmt: dict[str, str], *, source: str) -> dict[str, dict[str, str]]:
     return layout
 
 
-def read_mcap(path: str | Path) -> FlightLog:
+def read_mcap(path: str | Path | BinaryIO) -> FlightLog:
     """Read a kitewind MCAP file (format version 1).
 
     A file cut off in the middle (for example a logger that lost power) is read up to the
@@ -360,7 +375,7 @@ def read_mcap(path: str | Path) -> FlightLog:
 
     Parameters
     ----------
-    path : str or Path
+    path : str, Path or binary file object
         The ``.mcap`` file.
 
     Returns
@@ -374,6 +389,8 @@ def read_mcap(path: str | Path) -> FlightLog:
         If the file is empty, not MCAP, not a kitewind MCAP, or corrupt before any stream
         data could be read.
     """
+    if hasattr(path, "read"):
+        return _parse_mcap(path.read(), source=getattr(path, "name", "<stream>"))
     path = Path(path)
     data = path.read_bytes()
     return _parse_mcap(data, source=str(path))
