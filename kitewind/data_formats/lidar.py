@@ -281,7 +281,7 @@ def infer_period(stamps: pd.DatetimeIndex, *, default: pd.Timedelta | None = Non
             stacklevel=3,
         )
         return pd.Timedelta(fallback)
-    diffs = np.diff(np.sort(pd.DatetimeIndex(stamps).asi8)) / 1e9
+    diffs = np.diff(np.sort(pd.DatetimeIndex(stamps).as_unit("ns").asi8)) / 1e9
     diffs = diffs[diffs > 0]
     if not len(diffs):
         raise FormatError("all time stamps are equal: cannot infer the averaging period")
@@ -419,7 +419,7 @@ def read_lidar_csv(
         raise MissingColumnError(
             f"{source or 'lidar CSV'}: no 'time' or 'interval_start'/'interval_end' columns"
         )
-    frame = frame.assign(_key=key.asi8)
+    frame = frame.assign(_key=key.as_unit("ns").asi8)
     wide = frame.pivot_table(
         index="_key", columns="height", values=variables, aggfunc="first", dropna=False
     )
@@ -503,10 +503,10 @@ def concat_profiles(profiles: Iterable[LidarProfile]) -> LidarProfile:
         )
     data = pd.concat([p.data for p in profiles], axis=0)
     met = pd.concat([p.met for p in profiles], axis=0)
-    ends = pd.DatetimeIndex(np.concatenate([p.interval_end.asi8 for p in profiles])).tz_localize(
+    ends = pd.DatetimeIndex(np.concatenate([p.interval_end.as_unit("ns").asi8 for p in profiles])).tz_localize(
         "UTC"
     )
-    order = np.argsort(data.index.asi8, kind="stable")
+    order = np.argsort(pd.DatetimeIndex(data.index).as_unit("ns").asi8, kind="stable")
     data, met, ends = data.iloc[order], met.iloc[order], ends[order]
     keep = ~data.index.duplicated(keep="first")
     data = data[keep].sort_index(axis=1, level=[0, 1])

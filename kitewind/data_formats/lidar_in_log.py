@@ -112,7 +112,8 @@ def read_lidar_in_log(
     run_times = times[starts]
     if averaging_period is None:
         ends = np.concatenate([starts[1:], [len(frame)]])
-        durations = (times[ends - 1].asi8 - times[starts].asi8) / 1e9
+        ns = times.as_unit("ns").asi8
+        durations = (ns[ends - 1] - ns[starts]) / 1e9
         inner = durations[1:-1] if len(durations) > 2 else durations
         minutes = max(1, round(float(np.median(inner)) / 60.0)) if len(inner) else 10
         period = pd.Timedelta(minutes=minutes)

@@ -187,7 +187,7 @@ def prepare_estimate(estimate: pd.DataFrame) -> pd.DataFrame:
 
 def sample_interval(time: pd.Series) -> float:
     """Median spacing of the estimate's time stamps. [s]"""
-    t = pd.DatetimeIndex(time).asi8
+    t = pd.DatetimeIndex(time).as_unit("ns").asi8
     if len(t) < 2:
         return 0.0
     d = np.diff(t) / 1e9
@@ -197,8 +197,9 @@ def sample_interval(time: pd.Series) -> float:
 
 def _window_index(time: pd.Series, profile: LidarProfile) -> np.ndarray:
     """Index of the lidar interval [start, end) holding each sample, -1 if none."""
-    t = pd.DatetimeIndex(time).asi8
-    starts, ends = profile.interval_start.asi8, profile.interval_end.asi8
+    t = pd.DatetimeIndex(time).as_unit("ns").asi8
+    starts = profile.interval_start.as_unit("ns").asi8
+    ends = profile.interval_end.as_unit("ns").asi8
     idx = np.searchsorted(starts, t, side="right") - 1
     ok = (idx >= 0) & (t < ends[np.clip(idx, 0, None)])
     return np.where(ok, idx, -1)

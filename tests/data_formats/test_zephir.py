@@ -1,0 +1,52 @@
+"""ZephIR 300 CSV reader on a generated edge-case file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from kitewind.data_formats.lidar import read_lidar
+from kitewind.data_formats.zephir import read_zephir_csv
+from kitewind.exceptions import FormatError
+
+EDGE = Path(__file__).resolve().parents[1] / "data" / "lidar"
+
+
+def test_zephir_start_labelled_utc_offset_decimal_comma() -> None:
+    p = read_lidar(EDGE / "zephir_start_labelled.csv")
+    assert p.format == "zephir_csv"
+    assert p.labelling == "start"
+    # stamp 11:00 local, UTC+01:00 -> interval START 10:00 UTC, end 10:10 UTC
+    assert p.interval_start[0] == pd.Timestamp("2024-03-01 10:00", tz="UTC")
+    assert p.interval_end[0] == pd.Timestamp("2024-03-01 10:10", tz="UTC")
+    assert p.heights == (39.0, 100.0, 150.0)
+    assert p.data[("wind_speed", 100.0)].iloc[0] == pytest.approx(7.25)  # decimal comma
+    assert np.rad2deg(p.data[("wind_direction", 39.0)].iloc[0]) == pytest.approx(350.5)
+    assert p.serial == "ZX-TEST-1" and p.site == "North <field>"
+    assert p.metadata["utc_offset"] == 1.0
+
+
+def test_zephir_9999_masked_per_column_not_by_text() -> None:
+    p = read_zephir_csv(EDGE / "zephir_start_labelled.csv")
+    assert np.isnan(p.data[("wind_speed", 100.0)].iloc[1])
+    assert np.isnan(p.data[("wind_direction", 100.0)].iloc[1])
+    assert np.isnan(p.data[("wind_speed", 150.0)].iloc[2])
+    # 19999.5 is a (silly) value, not the sentinel: a text replace would have corrupted it
+    assert p.data[("wind_speed", 39.0)].iloc[2] == pytest.approx(19999.5)
+    # TI -> dispersion = TI * U
+    assert p.data[("wind_speed_dispersion", 39.0)].iloc[0] == pytest.approx(0.1 * 5.5)
+
+
+def test_zephir_explicit_offset_overrides_header() -> None:
+    p = read_zephir_csv(EDGE / "zephir_start_labelled.csv", utc_offset=0.0)
+    assert p.interval_start[0] == pd.Timestamp("2024-03-01 11:00", tz="UTC")
+
+
+def test_zephir_without_height_columns_raises(tmp_path: Path) -> None:
+    path = tmp_path / "z.csv"
+    path.write_text("Time and Date;Reference\n01/03/2024 11:00:00;1\n")
+    with pytest.raises(FormatError, match="Horizontal Wind Speed"):
+        read_zephir_csv(path)
