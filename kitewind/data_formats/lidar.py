@@ -503,9 +503,8 @@ def concat_profiles(profiles: Iterable[LidarProfile]) -> LidarProfile:
         )
     data = pd.concat([p.data for p in profiles], axis=0)
     met = pd.concat([p.met for p in profiles], axis=0)
-    ends = pd.DatetimeIndex(np.concatenate([p.interval_end.as_unit("ns").asi8 for p in profiles])).tz_localize(
-        "UTC"
-    )
+    end_ns = np.concatenate([p.interval_end.as_unit("ns").asi8 for p in profiles])
+    ends = pd.DatetimeIndex(end_ns).tz_localize("UTC")
     order = np.argsort(pd.DatetimeIndex(data.index).as_unit("ns").asi8, kind="stable")
     data, met, ends = data.iloc[order], met.iloc[order], ends[order]
     keep = ~data.index.duplicated(keep="first")
