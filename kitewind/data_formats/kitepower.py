@@ -54,8 +54,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..exceptions import FormatError, KitewindError, MissingColumnError, UnitWarning
-from ._streams import check_streams, make_frame
+from ..exceptions import (
+    FormatError,
+    KitewindError,
+    KitewindWarning,
+    MissingColumnError,
+    UnitWarning,
+)
+from ._streams import check_streams, make_frame, spread_repeated
 from .flightlog import FlightLog, Site
 from .systems import System, load_system
 
@@ -209,6 +215,18 @@ def _to_log(table: pd.DataFrame, *, source: str, files: int, boundary: int,
     if not np.all(np.isfinite(seconds)) or np.any(np.abs(seconds) > 9e9):
         raise FormatError(f"{source}: 'time' must be finite Unix seconds")
     t = np.rint(seconds * 1e6).astype(np.int64) * 1000  # [ns], microsecond-rounded
+    # one time column for every stream: repair it once, warn once
+    if len(t) > 1 and np.any(np.diff(t) < 0):
+        back = int(np.sum(np.diff(t) < 0))
+        order = np.argsort(t, kind="stable")
+        table, t = table.iloc[order].reset_index(drop=True), t[order]
+        warnings.warn(f"{source}: time stamps go backwards {back} time(s); rows sorted by "
+                      "time (stable)", KitewindWarning, stacklevel=3)
+    t, moved = spread_repeated(t)
+    if moved:
+        warnings.warn(f"{source}: {moved} row(s) repeat the previous time stamp (time column "
+                      "coarser than the sample rate); spread evenly up to the next stamp, "
+                      "no row dropped", KitewindWarning, stacklevel=3)
     derived = dict(DERIVED)
     streams: dict[str, pd.DataFrame] = {}
 

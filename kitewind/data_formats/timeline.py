@@ -166,7 +166,8 @@ def build_timeline(
     t1 = _utc(end, "end") if end is not None else int(log.end.value)
     if t1 < t0:
         raise ConfigurationError("end precedes start")
-    n = int(math.floor((t1 - t0) / dt_ns + 1e-9)) + 1
+    # the last tick is the one nearest to ``end``, so every sample in [start, end] has a tick
+    n = int(math.floor((t1 - t0) / dt_ns + 0.5)) + 1
     ticks = t0 + np.round(np.arange(n) * dt_ns).astype(np.int64)
     wanted = set(variables) if variables is not None else None
 
