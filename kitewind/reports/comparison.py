@@ -229,7 +229,7 @@ def interpolate_profile(
 ) -> tuple[float, float]:
     """Lidar speed and direction at height ``z``, linear between the nearest valid heights.
 
-    Direction is interpolated through the wind-vector components, so 350° and 10° give 0°;
+    Direction is interpolated along the shorter arc, so halfway between 350° and 10° is 0°;
     outside the range of valid heights the result is NaN (no extrapolation).
 
     Parameters
@@ -259,14 +259,9 @@ def interpolate_profile(
     hd = heights[okd]
     if z < hd[0] - 1e-9 or z > hd[-1] + 1e-9:
         return s_interp, math.nan
-    rad = np.deg2rad(direction[okd])
-    sx = np.interp(z, hd, speed[okd] * np.sin(rad))
-    cx = np.interp(z, hd, speed[okd] * np.cos(rad))
-    d = (
-        float(np.mod(np.rad2deg(np.arctan2(sx, cx)), 360.0))
-        if math.hypot(sx, cx) > 1e-12
-        else math.nan
-    )
+    # linear along the shorter arc between the neighbouring heights
+    unwrapped = np.rad2deg(np.unwrap(np.deg2rad(direction[okd])))
+    d = float(np.mod(np.interp(z, hd, unwrapped), 360.0))
     return s_interp, d
 
 

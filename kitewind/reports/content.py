@@ -353,7 +353,7 @@ def build_content(
         "degrees FROM which the wind blows, clockwise from true north.",
         "At kite height: the lidar profile of each window is interpolated linearly to the "
         "window's mean "
-        "kite height (speed linearly, direction through the wind-vector components); windows "
+        "kite height (speed linearly, direction along the shorter arc); windows "
         "whose mean "
         "height lies outside the lidar's valid heights are not extrapolated and are not used.",
         "Per height: for every lidar height only converged kite samples within "
