@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._linalg import FASTMATH, all_finite, row_norms, solve_lower_mat, solve_lower_vec, tria
+from ._linalg import FASTMATH, all_finite, row_norms, solve_lower_mat, solve_lower_vec, tria_split
 from .sigma_points import merwe_sigma_points
 
 # stats[] slots
@@ -35,6 +35,8 @@ SMOOTHER_FALLBACKS = 3   # smoother steps that fell back to the filtered estimat
 N_STATS = 4
 
 TWO_PI = 2.0 * math.pi
+SQRT2 = math.sqrt(2.0)
+INV_SQRT2 = 1.0 / SQRT2
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -47,7 +49,7 @@ def wrap_angle(a: float) -> float:  # pragma: no cover
 
 @njit(cache=True, fastmath=FASTMATH)
 def measurement_update(hx, x, S, uk, zk, p, Rs, angle, gamma, wm, c, gate,
-                       X, Z, MU, v, idx, nu, dzb, rej, acc, stats):  # pragma: no cover
+                       X, Z, A1, A2, v, idx, nu, dzb, rej, acc, stats):  # pragma: no cover
     """One downdate-free square-root measurement update, in place on ``x`` and ``S``.
 
     Returns ``(nis, dof)``; ``dof = 0`` when nothing was used (then ``nis = 0``).
@@ -104,63 +106,77 @@ def measurement_update(hx, x, S, uk, zk, p, Rs, angle, gamma, wm, c, gate,
         mu += 1
     if mu == 0:
         return 0.0, 0
+    # Pair-rotated pre-array: the columns of the +/- points are combined orthogonally,
+    # [p, q] -> [(p + q)/√2, (p - q)/√2], so that the state rows become [0 | S] exactly.
     sw = math.sqrt(wm)
     sc = math.sqrt(c)
-    ncol = ns + 1 + mu
+    h = sw * INV_SQRT2
+    # Stage 1: T Tᵀ = E Eᵀ + c dz̄ dz̄ᵀ + diag(Rs²)        (A1 = [diag Rs | E | sc dz̄])
     for t in range(mu):
         j = idx[t]
-        for i in range(ns):
-            MU[t, i] = sw * Z[i + 1, j]
-        MU[t, ns] = sc * dzb[t]
+        a1 = A1[t]
         for q in range(mu):
-            MU[t, ns + 1 + q] = 0.0
-        MU[t, ns + 1 + t] = Rs[j]
-    g = sw * gamma
-    for a in range(n):
-        r = mu + a
+            a1[q] = 0.0
+        a1[t] = Rs[j]
         for i in range(n):
-            s = g * S[a, i]
-            MU[r, i] = s
-            MU[r, n + i] = -s
-        for q in range(ns, ncol):
-            MU[r, q] = 0.0
-    tria(MU, mu + n, ncol, v)
+            a1[mu + i] = h * (Z[1 + i, j] + Z[1 + n + i, j])
+        a1[mu + n] = sc * dzb[t]
+    tria_split(A1, mu, mu + n + 1, mu, v)
+    # Stage 2: [[T, F], [0, √2 sw γ S]] -> [[L11, 0], [L21, L22]]
+    g2 = sw * gamma * SQRT2
+    r = mu + n
+    for t in range(mu):
+        j = idx[t]
+        a2 = A2[t]
+        a1 = A1[t]
+        for q in range(mu):
+            a2[q] = a1[q]
+        for i in range(n):
+            a2[mu + i] = h * (Z[1 + i, j] - Z[1 + n + i, j])
+    for a in range(n):
+        a2 = A2[mu + a]
+        for q in range(mu):
+            a2[q] = 0.0
+        for i in range(n):
+            a2[mu + i] = g2 * S[a, i]
+    tria_split(A2, r, r, mu, v)
     for t in range(mu):
         v[t] = nu[t]
-    solve_lower_vec(MU, 0, 0, mu, v)
+    solve_lower_vec(A2, 0, 0, mu, v)
     nis = 0.0
     for t in range(mu):
         nis += v[t] * v[t]
-    ok = np.isfinite(nis) and all_finite(MU, mu + n, mu + n)
+    ok = np.isfinite(nis) and all_finite(A2, r, r)
     if ok:
         for t in range(mu):
-            if not (MU[t, t] > 0.0):
+            if not (A2[t, t] > 0.0):
                 ok = False
     if not ok:
         stats[SKIPPED_UPDATES] += 1
         return 0.0, 0
     for a in range(n):
-        r = mu + a
+        a2 = A2[mu + a]
         dx = 0.0
         for t in range(mu):
-            dx += MU[r, t] * v[t]
+            dx += a2[t] * v[t]
         x[a] += dx
         for b in range(n):
-            S[a, b] = MU[r, mu + b] if b <= a else 0.0
+            S[a, b] = a2[mu + b] if b <= a else 0.0
     return nis, mu
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def time_update(fx, x, S, uk, p, dt, Qs, gamma, wm, c, X, Xp, TU, v, stats):  # pragma: no cover
+def time_update(fx, x, S, uk, p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn,
+                stats):  # pragma: no cover
     """One downdate-free square-root time update, in place on ``x`` and ``S``.
 
     ``Xp`` receives the propagated sigma points (the smoother reuses them). If the model
     returns a non-finite value the step falls back to the identity map plus process noise.
+    Pre-array ``[Qs | √Wm d_1 … √Wm d_2n | √(β-α²) d̄]`` (``Qs`` lower-triangular first).
     """
     n = x.shape[0]
     ns = 2 * n
     merwe_sigma_points(x, S, gamma, X)
-    ok = True
     for i in range(ns + 1):
         xi = fx(X[i], uk, p, dt)
         for a in range(n):
@@ -175,24 +191,22 @@ def time_update(fx, x, S, uk, p, dt, Qs, gamma, wm, c, X, Xp, TU, v, stats):  # 
                 for a in range(n):
                     Xp[i, a] = X[i, a]
         for a in range(n):
+            ta = TU[a]
             x0 = Xp[0, a]
             sm = 0.0
             for i in range(1, ns + 1):
                 d = Xp[i, a] - x0
                 sm += d
-                TU[a, i - 1] = sw * d
+                ta[n + i - 1] = sw * d
             dbar = wm * sm
-            TU[a, ns] = sc * dbar
+            ta[n + ns] = sc * dbar
             for b in range(n):
-                TU[a, ns + 1 + b] = Qs[a, b]
-            v[a] = x0 + dbar  # new mean, kept in v[:n] until the QR is done
-        xn = np.empty(n)
-        for a in range(n):
-            xn[a] = v[a]
-        tria(TU, n, 3 * n + 1, v)
+                ta[b] = Qs[a, b]
+            xn[a] = x0 + dbar
+        tria_split(TU, n, 3 * n + 1, n, v)
         if all_finite(TU, n, n):
             break
-        if not ok:  # already the fallback: keep the old factor, inflate nothing
+        if not ok:  # already the identity fallback: keep the old estimate
             return
         ok = False
     for a in range(n):
@@ -230,8 +244,10 @@ def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, x
     X = np.empty((ns + 1, n))
     Xp_work = np.empty((ns + 1, n))
     Z = np.empty((ns + 1, m))
-    MU = np.empty((m + n, ns + 1 + m))
+    A1 = np.empty((m, m + n + 1))
+    A2 = np.empty((m + n, m + n))
     TU = np.empty((n, 3 * n + 1))
+    xn = np.empty(n)
     v = np.empty(ns + 1 + m + 3 * n + 1)
     idx = np.empty(m, dtype=np.int64)
     nu = np.empty(m)
@@ -247,7 +263,7 @@ def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, x
                 for b in range(n):
                     ck_S[q, a, b] = S[a, b]
         nis, dof = measurement_update(hx, x, S, u[k], z[k], p, Rs, angle, gamma, wm, c, gate,
-                                      X, Z, MU, v, idx, nu, dzb, rej, acc, stats)
+                                      X, Z, A1, A2, v, idx, nu, dzb, rej, acc, stats)
         clamp(x, xmin, xmax)
         out_nis[k] = nis
         out_dof[k] = dof
@@ -268,7 +284,7 @@ def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, x
                 Xp = seg_Xp[k - k0]
             else:
                 Xp = Xp_work
-            time_update(fx, x, S, u[k], p, dt, Qs, gamma, wm, c, X, Xp, TU, v, stats)
+            time_update(fx, x, S, u[k], p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn, stats)
             clamp(x, xmin, xmax)
             if store_seg:
                 for a in range(n):
@@ -281,19 +297,24 @@ def smooth_segment(a0, b0, n_total, Qs, gamma, wm, c, seg_xf, seg_Sf, seg_Xp, se
 
     ``xs, Ss`` hold the smoothed estimate at ``b0`` on entry (ignored if ``b0 == n_total``)
     and at ``a0`` on exit. Smoothed means and standard deviations go to ``out_*`` rows
-    ``k - a0``.
+    ``k - a0``. The joint pre-array of ``(x[k+1], x[k])`` is pair-rotated like the
+    measurement update: stage 1 ``T = tria([Qs | E | sc d̄])``, stage 2
+    ``tria([[T, F], [0, √2 sw γ S_f]]) = [[L11, 0], [L21, L22]]``.
     """
     n = xs.shape[0]
     ns = 2 * n
-    J = np.empty((2 * n, 3 * n + 1))
+    J1 = np.empty((n, 2 * n + 1))
+    J2 = np.empty((2 * n, 2 * n))
     K2 = np.empty((n, 2 * n))
     B = np.empty((n, n))
     e = np.empty(n)
+    xn = np.empty(n)
     v = np.empty(3 * n + 1)
     std = np.empty(n)
     sw = math.sqrt(wm)
     sc = math.sqrt(c)
-    g = sw * gamma
+    h = sw * INV_SQRT2
+    g2 = sw * gamma * SQRT2
     for k in range(b0 - 1, a0 - 1, -1):
         l = k - a0
         Sf = seg_Sf[l]
@@ -301,48 +322,50 @@ def smooth_segment(a0, b0, n_total, Qs, gamma, wm, c, seg_xf, seg_Sf, seg_Xp, se
         if k < n_total - 1:
             Xp = seg_Xp[l]
             for a in range(n):
+                j1 = J1[a]
+                j2 = J2[a]
                 x0 = Xp[0, a]
                 sm = 0.0
-                for i in range(1, ns + 1):
-                    d = Xp[i, a] - x0
-                    sm += d
-                    J[a, i - 1] = sw * d
-                J[a, ns] = sc * wm * sm
-                for b in range(n):
-                    J[a, ns + 1 + b] = Qs[a, b]
-                r = n + a
                 for i in range(n):
-                    s = g * Sf[a, i]
-                    J[r, i] = s
-                    J[r, n + i] = -s
-                for q in range(ns, 3 * n + 1):
-                    J[r, q] = 0.0
-            tria(J, 2 * n, 3 * n + 1, v)
+                    dp = Xp[1 + i, a] - x0
+                    dm = Xp[1 + n + i, a] - x0
+                    sm += dp + dm
+                    j1[n + i] = h * (dp + dm)
+                    j2[n + i] = h * (dp - dm)
+                j1[ns] = sc * wm * sm
+                for b in range(n):
+                    j1[b] = Qs[a, b]
+                jb = J2[n + a]
+                for b in range(n):
+                    jb[b] = 0.0
+                    jb[n + b] = g2 * Sf[a, b]
+            tria_split(J1, n, 2 * n + 1, n, v)
+            for a in range(n):
+                for b in range(n):
+                    J2[a, b] = J1[a, b]
+            tria_split(J2, 2 * n, 2 * n, n, v)
             # G = L21 L11⁻¹;  x_s = x_f + G (x_s' - x⁻);  S_s = tria([L22, G S_s'])
             for a in range(n):
                 e[a] = xs[a] - seg_xpr[l, a]
                 for b in range(n):
                     B[a, b] = Ss[a, b]
-            solve_lower_vec(J, 0, 0, n, e)
-            solve_lower_mat(J, 0, 0, n, B, n)
+            solve_lower_vec(J2, 0, 0, n, e)
+            solve_lower_mat(J2, 0, 0, n, B, n)
             for a in range(n):
-                r = n + a
+                r = J2[n + a]
                 dx = 0.0
                 for t in range(n):
-                    dx += J[r, t] * e[t]
-                e_a = seg_xf[l, a] + dx
-                v[a] = e_a
+                    dx += r[t] * e[t]
+                xn[a] = seg_xf[l, a] + dx
+                k2 = K2[a]
                 for b in range(n):
-                    K2[a, b] = J[r, n + b]
+                    k2[b] = r[n + b]
                 for b in range(n):
                     s = 0.0
                     for t in range(b, n):  # B is lower triangular
-                        s += J[r, t] * B[t, b]
-                    K2[a, n + b] = s
-            xn = np.empty(n)
-            for a in range(n):
-                xn[a] = v[a]
-            tria(K2, n, 2 * n, v)
+                        s += r[t] * B[t, b]
+                    k2[n + b] = s
+            tria_split(K2, n, 2 * n, n, v)
             ok = all_finite(K2, n, n)
             for a in range(n):
                 if not np.isfinite(xn[a]):

@@ -15,18 +15,25 @@ from numba import njit
 # enabled so that the finiteness checks that keep NaN out of the filter are not optimised away.
 FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
 
-__all__ = ["FASTMATH", "tria", "solve_lower_vec", "solve_lower_mat", "row_norms", "all_finite"]
+__all__ = ["FASTMATH", "all_finite", "row_norms", "solve_lower_mat", "solve_lower_vec", "tria",
+           "tria_split"]
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def tria(A: np.ndarray, r: int, c: int, v: np.ndarray) -> None:  # pragma: no cover
+def tria_split(A: np.ndarray, r: int, c: int, r1: int,
+               v: np.ndarray) -> None:  # pragma: no cover
     """Triangularise the leading ``r × c`` block of ``A`` in place (an LQ decomposition).
 
     On exit ``A[:r, :r]`` holds the lower-triangular ``L`` with non-negative diagonal and
     ``L Lᵀ = A₀ A₀ᵀ`` (``A₀`` the input block); ``A[:r, r:c]`` is zero. This is the triangular
-    factor of a QR of ``A₀ᵀ`` (``Q`` is never formed). Only sums of squares of the pre-array
-    enter, so the result is the square root of a positive semidefinite matrix by
-    construction: there is no downdate.
+    factor of a QR of ``A₀ᵀ`` (``Q`` is never formed). Only orthogonal transformations of the
+    pre-array are applied, so the result is a square root of a positive semidefinite matrix
+    by construction: there is no downdate.
+
+    Structure: the first ``r1`` columns of the first ``r1`` rows must already be lower
+    triangular (``A[k, k+1:r1] == 0`` for ``k < r1``, for example a diagonal ``Rs`` block or a
+    triangular ``Qs``). Row ``k < r1`` is then reflected over column ``k`` and columns
+    ``r1..c-1`` only, which saves the work on the known zeros. ``r1 = 0`` is a plain LQ.
 
     Parameters
     ----------
@@ -34,44 +41,49 @@ def tria(A: np.ndarray, r: int, c: int, v: np.ndarray) -> None:  # pragma: no co
         Pre-array, overwritten.
     r, c : int
         Rows and columns of the block, ``c ≥ r``.
+    r1 : int
+        Number of leading rows/columns with the triangular structure above, ``0 ≤ r1 ≤ r``.
     v : ndarray, shape (≥ c,)
         Work vector.
     """
     for k in range(r):
-        s = 0.0
-        for j in range(k, c):
-            s += A[k, j] * A[k, j]
-        a0 = A[k, k]
-        tail = s - a0 * a0
-        if tail <= 0.0 and not (s != s):
-            # Row already triangular beyond k (or zero): nothing to reflect.
+        ak = A[k]
+        j0 = r1 if k < r1 else k + 1
+        a0 = ak[k]
+        tail = 0.0
+        for j in range(j0, c):
+            tail += ak[j] * ak[j]
+        if not (tail > 0.0):
+            if tail != tail:  # NaN: poison the block so the caller's finiteness check fires
+                ak[k] = np.nan
             continue
+        s = tail + a0 * a0
         nrm = math.sqrt(s)
         alpha = -nrm if a0 >= 0.0 else nrm
         v0 = a0 - alpha
-        vtv = tail + v0 * v0
-        if not (vtv > 0.0):
-            if vtv != vtv:  # NaN: poison the block so the caller's finiteness check fires
-                A[k, k] = np.nan
-            continue
-        beta = 2.0 / vtv
-        v[k] = v0
-        for j in range(k + 1, c):
-            v[j] = A[k, j]
+        beta = 2.0 / (tail + v0 * v0)
         for i in range(k + 1, r):
-            d = 0.0
-            for j in range(k, c):
-                d += A[i, j] * v[j]
+            ai = A[i]
+            d = ai[k] * v0
+            for j in range(j0, c):
+                d += ai[j] * ak[j]
             d *= beta
-            for j in range(k, c):
-                A[i, j] -= d * v[j]
-        A[k, k] = alpha
-        for j in range(k + 1, c):
-            A[k, j] = 0.0
+            ai[k] -= d * v0
+            for j in range(j0, c):
+                ai[j] -= d * ak[j]
+        ak[k] = alpha
+        for j in range(j0, c):
+            ak[j] = 0.0
     for k in range(r):
         if A[k, k] < 0.0:
             for i in range(k, r):
                 A[i, k] = -A[i, k]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def tria(A: np.ndarray, r: int, c: int, v: np.ndarray) -> None:  # pragma: no cover
+    """Plain LQ triangularisation of ``A[:r, :c]`` (:func:`tria_split` with ``r1 = 0``)."""
+    tria_split(A, r, c, 0, v)
 
 
 @njit(cache=True, fastmath=FASTMATH)
