@@ -13,6 +13,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from ..exceptions import FormatError
@@ -122,6 +123,24 @@ class FlightLog:
             if variable in frame.columns:
                 return frame[variable]
         raise KeyError(variable)
+
+    def between(self, start: pd.Timestamp | str | None = None,
+                end: pd.Timestamp | str | None = None) -> FlightLog:
+        """A copy holding only the samples with ``start <= time < end`` (UTC)."""
+        lo = None if start is None else pd.Timestamp(start)
+        hi = None if end is None else pd.Timestamp(end)
+        lo = lo.tz_localize("UTC") if lo is not None and lo.tz is None else lo
+        hi = hi.tz_localize("UTC") if hi is not None and hi.tz is None else hi
+        streams = {}
+        for name, frame in self.streams.items():
+            keep = np.ones(len(frame), dtype=bool)
+            if lo is not None:
+                keep &= frame.index >= lo
+            if hi is not None:
+                keep &= frame.index < hi
+            streams[name] = frame[keep]
+        return FlightLog(streams=streams, site=self.site, system=self.system,
+                         format=self.format, source=self.source, metadata=dict(self.metadata))
 
     @property
     def start(self) -> pd.Timestamp:

@@ -24,6 +24,7 @@ DEFAULT_SENSOR_NOISE: dict[str, float] = {
     "tether_length": 0.5,  # [m]
     "tether_angle": math.radians(0.5),  # [rad] elevation and azimuth
     "tether_force": 100.0,  # [N]
+    "tether_reelout_speed": 0.05,  # [m/s] drum encoder (not in the paper's table)
     "acceleration": 1.0,  # [m/s^2]
     "airspeed_squared": 50.0,  # [m^2/s^2] |v_a|^2
     "gps_position": 3.0,  # [m]

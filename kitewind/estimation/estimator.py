@@ -12,7 +12,7 @@ import math
 import time as _time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -27,6 +27,12 @@ from .smoother import run_smoother
 from .srukf import run_filter
 
 ProgressCallback = Callable[[int, int], None]
+
+#: Box for the state mean after each update: c_L and c_D stay positive (NaN: unbounded).
+STATE_MIN = np.full(kite_model.NX, np.nan)
+STATE_MAX = np.full(kite_model.NX, np.nan)
+STATE_MIN[kite_model.ICL], STATE_MAX[kite_model.ICL] = 0.02, 3.0
+STATE_MIN[kite_model.ICD], STATE_MAX[kite_model.ICD] = 0.005, 1.5
 
 #: Which ``System.sensor_noise`` entry gives each measurement channel's standard deviation.
 _NOISE_KEY = {
@@ -44,6 +50,7 @@ _NOISE_KEY = {
     "gps_velocity_x": "gps_velocity",
     "gps_velocity_y": "gps_velocity",
     "gps_velocity_z": "gps_velocity",
+    "tether_reelout_speed": "tether_reelout_speed",
 }
 
 
@@ -140,6 +147,14 @@ def estimate(log: FlightLog, *, system: System | None = None,
     n_total = len(timeline.time)
     seg = slice(i0, i1)
     mode = _winch_mode(opts.winch_mode, timeline)
+    as_inputs: tuple[str, ...] = ()
+    if mode == "reel-speed":
+        # the model holds |x| = L and r.v = dL/dt exactly from these inputs: as
+        # measurements they would carry no information (and fake NIS degrees of freedom)
+        as_inputs = tuple(c for c in ("tether_length", "tether_reelout_speed")
+                          if c in selection.used)
+        selection = replace(selection, used=tuple(c for c in selection.used
+                                                  if c not in as_inputs))
     u = build_inputs(timeline, seg, mode=mode)
     z = build_measurements(timeline, seg, selection.used)
     dt = timeline.dt
@@ -156,11 +171,11 @@ def estimate(log: FlightLog, *, system: System | None = None,
         x0, init_info = initialise(z, u, timeline, seg, log=log, system=system, p=p, Qs=Qs,
                                    Rs=Rs, dt=dt, mode=mode, opts=opts)
     S0 = np.diag(initial_std())
-    fx = kite_model.process_function(mode)
+    fx = kite_model.fx
     kwargs = dict(x0=x0, S0=S0, u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt,
                   angle_mask=kite_model.ANGLE_MASK, alpha=opts.alpha, beta=opts.beta,
                   kappa=opts.kappa, gate_probability=opts.gate_probability,
-                  x_min=kite_model.STATE_MIN, x_max=kite_model.STATE_MAX, progress=progress)
+                  x_min=STATE_MIN, x_max=STATE_MAX, progress=progress)
     if opts.smooth:
         out = run_smoother(fx, kite_model.hx, **kwargs)
         mean_seg, std_seg = out.x, out.std
@@ -170,7 +185,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         mean_seg, std_seg = out.x, out.std
         fmean_seg = fstd_seg = None
 
-    n = kite_model.N_STATE
+    n = kite_model.NX
     mean = np.full((n_total, n), np.nan)
     std = np.full((n_total, n), np.nan)
     mean[seg], std[seg] = mean_seg, std_seg
@@ -191,6 +206,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "setup": selection.name,
         "measurements_used": list(selection.used),
         "measurements_missing": list(selection.missing),
+        "used_as_inputs": list(as_inputs),
         "rejected": {nm: int(out.rejected[j]) for j, nm in enumerate(names)
                      if nm in selection.used},
         "accepted": {nm: int(out.accepted[j]) for j, nm in enumerate(names)
@@ -292,7 +308,7 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def build_inputs(timeline: Timeline, seg: slice, *, mode: str) -> np.ndarray:
-    """Model inputs ``u`` (N, nu) in the layout of :mod:`kitewind.model`.
+    """Model inputs ``u`` (N, nu) in the layout of :mod:`kitewind.model` (``U_*``).
 
     Inputs are interpolated over gaps (they drive the model, they are not measurements):
     steering, tether length and reel-out speed (and its derivative), winch torque.
@@ -318,14 +334,20 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str) -> np.ndarray:
         length = np.cumsum(speed) * dt  # no absolute length: relative; the filter sees angles
     accel = np.gradient(_smooth(speed, max(int(0.5 / dt), 1)), dt)
     torque = get("winch_torque")
-    return kite_model.make_inputs(
-        steering=zeros if steering is None else steering,
-        tether_length=length,
-        reelout_speed=speed,
-        reelout_acceleration=accel,
-        winch_torque=zeros if torque is None else torque,
-        mode=mode,
-    )
+    u = np.empty((n, kite_model.NU))
+    u[:, kite_model.U_STEERING] = zeros if steering is None else steering
+    u[:, kite_model.U_LENGTH] = length
+    u[:, kite_model.U_REELOUT_SPEED] = speed
+    u[:, kite_model.U_REELOUT_ACCELERATION] = accel
+    u[:, kite_model.U_TORQUE] = zeros if torque is None else torque
+    u[:, kite_model.U_MODE] = (kite_model.MODE_TORQUE if mode == "torque"
+                               else kite_model.MODE_REEL_SPEED)
+    # The filter predicts k -> k+1 with u[k], and the model's fx wants the inputs at the
+    # time of the state it returns: shift by one step (the last row repeats). The
+    # measurement function then sees the inputs one step late (one step of L'' and
+    # steering in the model tension), which is negligible against the force noise.
+    u[:-1] = u[1:]
+    return u
 
 
 def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...]) -> np.ndarray:
@@ -349,14 +371,19 @@ def measurement_std(system: System) -> np.ndarray:
 def process_noise_sqrt(system: System, *, rate: float) -> np.ndarray:
     """Diagonal square root of the per-step process noise at ``rate``.
 
-    The system gives square roots per step at ``system.process_noise_rate``; a random walk
-    keeps its variance per second, so the per-step root scales with
-    ``sqrt(process_noise_rate / rate)``.
+    The system gives square roots per step at ``system.process_noise_rate``. A random walk
+    (position, velocity, wind, coefficients) keeps its variance per second, so its per-step
+    root scales with ``sqrt(process_noise_rate / rate)``; the acceleration noise is white
+    (the model re-evaluates the acceleration every step) and scales with the inverse.
     """
     pn = system.process_noise
-    scale = math.sqrt(system.process_noise_rate / rate)
-    diag = np.array([pn["position"]] * 3 + [pn["velocity"]] * 3 + [pn["acceleration"]] * 3
-                    + [pn["wind"]] * 2 + [pn["c_L"], pn["c_D"], pn["c_u"]]) * scale
+    walk = math.sqrt(system.process_noise_rate / rate)
+    # the acceleration is re-evaluated from the model every step: its noise is white, and a
+    # white acceleration keeps the velocity diffusion sigma_a^2 dt when sigma_a ~ sqrt(rate)
+    white = 1.0 / walk
+    diag = np.array([pn["position"] * walk] * 3 + [pn["velocity"] * walk] * 3
+                    + [pn["acceleration"] * white] * 3 + [pn["wind"] * walk] * 2
+                    + [pn["c_L"] * walk, pn["c_D"] * walk, pn["c_u"] * walk])
     return np.diag(diag)
 
 
@@ -374,7 +401,7 @@ def _wind_from_option(initial_wind: tuple[float, float], log: FlightLog) -> np.n
 def _first_position(z: np.ndarray, u: np.ndarray, k: int) -> np.ndarray:
     names = kite_model.MEASUREMENT_NAMES
     jl, je, ja = (names.index(n) for n in ("tether_length", "tether_elevation", "tether_azimuth"))
-    length = z[k, jl] if np.isfinite(z[k, jl]) else kite_model.input_length(u[k])
+    length = z[k, jl] if np.isfinite(z[k, jl]) else u[k, kite_model.U_LENGTH]
     el, az = z[k, je], z[k, ja]
     return length * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
                               math.sin(el)])
@@ -394,7 +421,7 @@ def initial_state(z: np.ndarray, u: np.ndarray, *, wind: np.ndarray, system: Sys
     x_a = _first_position(z, u, k0)
     x_b = _first_position(z, u, k1)
     dt_steps = max(k1 - k0, 1)
-    q = np.zeros(kite_model.N_STATE)
+    q = np.zeros(kite_model.NX)
     q[0:3] = x_a
     # velocity from the angle rates, a rough start; the GPS velocity wins when present
     jv = [names.index(f"gps_velocity_{a}") for a in "xyz"]
@@ -441,7 +468,7 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
         "direction_method": "mean downwind azimuth of the kite"}
 
     height = float(np.nanmedian(np.sin(el[ok])) * np.nanmedian(
-        [kite_model.input_length(u[k]) for k in range(0, n_init, max(n_init // 50, 1))]))
+        u[:n_init, kite_model.U_LENGTH]))
     if timeline.available("ground_wind_speed") and log.site.anemometer_height:
         ground = np.nanmean(timeline.values["ground_wind_speed"][seg][:n_init])
         if np.isfinite(ground) and ground > 0.5:
@@ -455,12 +482,12 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
     n_search = min(n_init, int(30.0 / dt))
     for speed in candidates:
         x0 = initial_state(z[:n_search], u[:n_search], wind=speed * direction, system=system, dt=dt)
-        res = run_filter(kite_model.process_function(mode), kite_model.hx, x0=x0,
+        res = run_filter(kite_model.fx, kite_model.hx, x0=x0,
                          S0=np.diag(initial_std()), u=u[:n_search], z=z[:n_search], Qs=Qs,
                          Rs=Rs, p=p, dt=dt, angle_mask=kite_model.ANGLE_MASK,
                          alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa,
                          gate_probability=opts.gate_probability,
-                         x_min=kite_model.STATE_MIN, x_max=kite_model.STATE_MAX)
+                         x_min=STATE_MIN, x_max=STATE_MAX)
         score = float(np.nansum(res.nis[n_search // 3:]))
         scores.append(score if np.isfinite(score) else np.inf)
     best = float(candidates[int(np.argmin(scores))])

@@ -11,7 +11,10 @@ from dataclasses import dataclass
 from ..exceptions import ConfigurationError
 
 #: Measurement channels (rows of the model's full measurement vector) grouped by sensor.
-GROUND = ("tether_length", "tether_elevation", "tether_azimuth", "tether_force")
+GROUND = (
+    "tether_length", "tether_elevation", "tether_azimuth", "tether_force",
+    "tether_reelout_speed",
+)
 AIRBORNE = ("acceleration_x", "acceleration_y", "acceleration_z", "airspeed_squared")
 GPS = (
     "gps_position_x", "gps_position_y", "gps_position_z",
