@@ -353,8 +353,9 @@ def match_per_height(
         ``interval_start``, ``interval_end``, ``height`` (lidar) [m], ``n_samples``,
         ``duration`` [s], ``kite_height_mean`` [m], ``wind_speed`` (scalar mean) [m/s],
         ``wind_direction`` (vector mean) [deg], ``lidar_wind_speed`` [m/s],
-        ``lidar_wind_direction`` [deg], ``lidar_availability`` [%], ``valid`` (duration ≥
-        ``band_min_duration`` and a lidar value present).
+        ``lidar_wind_direction`` [deg], ``lidar_availability`` [%], ``window_coverage`` (share
+        of the whole window with converged estimates) [-], ``valid`` (duration ≥
+        ``band_min_duration``, window coverage ≥ ``coverage_threshold`` and a lidar value).
     """
     settings = settings or ComparisonSettings()
     est = prepare_estimate(estimate)
@@ -367,6 +368,8 @@ def match_per_height(
     u = est["wind_speed"].to_numpy(float)
     rad = np.deg2rad(est["wind_direction"].to_numpy(float))
     speed, direction, avail = _lidar_frames(profile, settings.lidar_min_availability)
+    period_s = profile.averaging_period.total_seconds()
+    converged_per_window = pd.Series(widx[base]).value_counts()
     rows = []
     for h in speed.columns:
         m = base & (np.abs(z - h) <= settings.height_band)
@@ -400,6 +403,8 @@ def match_per_height(
         part["lidar_wind_speed"] = speed[h].to_numpy(float)[w]
         part["lidar_wind_direction"] = direction[h].to_numpy(float)[w]
         part["lidar_availability"] = avail[h].to_numpy(float)[w] if h in avail.columns else np.nan
+        n_conv = converged_per_window.reindex(w).fillna(0).to_numpy(float)
+        part["window_coverage"] = np.clip(n_conv * dt / period_s, 0.0, 1.0) if dt > 0 else 0.0
         rows.append(part.drop(columns=["_s", "_c"]))
     columns = [
         "interval_start",
@@ -413,12 +418,17 @@ def match_per_height(
         "lidar_wind_speed",
         "lidar_wind_direction",
         "lidar_availability",
+        "window_coverage",
         "valid",
     ]
     if not rows:
         return pd.DataFrame(columns=columns)
     out = pd.concat(rows, ignore_index=True)
-    out["valid"] = (out["duration"] >= settings.band_min_duration) & out["lidar_wind_speed"].notna()
+    out["valid"] = (
+        (out["duration"] >= settings.band_min_duration)
+        & (out["window_coverage"] >= settings.coverage_threshold)
+        & out["lidar_wind_speed"].notna()
+    )
     return out.sort_values(["interval_start", "height"], kind="stable").reset_index(drop=True)[
         columns
     ]

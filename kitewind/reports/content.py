@@ -359,7 +359,7 @@ def build_content(
         "Per height: for every lidar height only converged kite samples within "
         f"±{settings.height_band:g} m "
         f"of it count; a (window, height) pair needs {settings.band_min_duration:g} s of such "
-        "samples.",
+        "samples and the window as a whole the coverage threshold.",
         f"Lidar values with data availability below {settings.lidar_min_availability:g} % are "
         "ignored. "
         f"KPIs use pairs with lidar speed above {settings.min_speed:g} m/s.",

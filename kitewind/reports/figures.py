@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .comparison import Comparison, wrap_degrees  # noqa: E402
+from .comparison import Comparison, vector_mean_direction, wrap_degrees  # noqa: E402
 
 #: Report style (applied with ``plt.style.context``).
 STYLE: dict[str, object] = {
@@ -70,6 +70,18 @@ def _mid(windows: pd.DataFrame) -> pd.DatetimeIndex:
     return start + (end - start) / 2
 
 
+def _regular(frame: pd.DataFrame, mids: pd.DatetimeIndex, period: pd.Timedelta) -> pd.DataFrame:
+    """Rows on a regular grid of ``period`` (NaN where no window), so lines break at gaps."""
+    frame = frame.set_axis(pd.DatetimeIndex(mids), axis=0)
+    frame = frame[~frame.index.duplicated()]
+    if len(frame) < 2:
+        return frame
+    grid = pd.date_range(frame.index[0], frame.index[-1], freq=period)
+    if len(grid) > 20 * len(frame):  # very sparse: keep as is rather than a huge grid
+        return frame
+    return frame.reindex(grid.union(frame.index))
+
+
 def _no_data(ax, text: str = "no valid ten-minute windows") -> None:  # noqa: ANN001
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.4")
 
@@ -82,32 +94,42 @@ def _time_axis(ax) -> None:  # noqa: ANN001
 
 
 def figure_wind_speed_time(comparison: Comparison) -> Figure:
-    """Ten-minute wind speed: the estimate against every lidar height and the lidar at kite "
-    "height."""
+    """Ten-minute wind speed: the estimate against every lidar height and at kite height."""
     with plt.style.context(STYLE):
         fig = _figure()
         ax = fig.add_subplot()
         w = comparison.windows
         speed = comparison.profile.variable("wind_speed")
         if len(w):
+            period = comparison.profile.averaging_period
             sel = speed.loc[speed.index.isin(pd.DatetimeIndex(w["interval_start"]))]
-            mids = sel.index + comparison.profile.averaging_period / 2
+            sel = _regular(sel, sel.index + period / 2, period)
             colors = _heights_cmap(len(sel.columns))
             for color, h in zip(colors, sel.columns, strict=True):
-                ax.plot(mids, sel[h], color=color, lw=0.9, alpha=0.8, label=f"lidar {h:g} m")
+                ax.plot(sel.index, sel[h], color=color, lw=0.9, alpha=0.8, label=f"lidar {h:g} m")
             mid = _mid(w)
-            ax.plot(
+            valid = w["valid"].to_numpy(bool)
+            g = _regular(
+                pd.DataFrame(
+                    {
+                        "lidar": w["lidar_wind_speed"].to_numpy(),
+                        "est": w["wind_speed"].where(valid).to_numpy(),
+                    }
+                ),
                 mid,
-                w["lidar_wind_speed"],
+                period,
+            )
+            ax.plot(
+                g.index,
+                g["lidar"],
                 color=LIDAR_AT_KITE_COLOR,
                 lw=1.8,
                 ls="--",
                 label="lidar at kite height",
             )
-            valid = w["valid"].to_numpy(bool)
             ax.plot(
-                mid,
-                w["wind_speed"].where(valid),
+                g.index,
+                g["est"],
                 color=ESTIMATE_COLOR,
                 lw=2.0,
                 marker="o",
@@ -140,18 +162,27 @@ def figure_altitude(comparison: Comparison) -> Figure:
         ax = fig.add_subplot()
         w = comparison.windows
         if len(w):
-            mid = _mid(w)
+            g = _regular(
+                w[["height_min", "height_mean", "height_max"]].reset_index(drop=True),
+                _mid(w),
+                comparison.profile.averaging_period,
+            )
             ax.fill_between(
-                mid,
-                w["height_min"],
-                w["height_max"],
+                g.index,
+                g["height_min"],
+                g["height_max"],
                 color="#56B4E9",
                 alpha=0.35,
                 label="kite height min–max",
                 step=None,
             )
             ax.plot(
-                mid, w["height_mean"], color="#0072B2", marker="o", ms=3, label="kite height mean"
+                g.index,
+                g["height_mean"],
+                color="#0072B2",
+                marker="o",
+                ms=3,
+                label="kite height mean",
             )
             for h in comparison.profile.heights:
                 ax.axhline(h, color="0.6", lw=0.6, ls=":")
@@ -176,18 +207,28 @@ def figure_direction_time(comparison: Comparison) -> Figure:
             lid = w["lidar_wind_direction"].to_numpy(float)
             est = w["wind_direction"].to_numpy(float)
             # draw around the lidar's circular mean so that 359°/1° do not jump across the plot
-            ok = np.isfinite(lid)
-            centre = float(np.nanmedian(lid)) if ok.any() else 180.0
+            centre = vector_mean_direction(lid)
+            centre = centre if np.isfinite(centre) else 180.0
             lid_u = centre + wrap_degrees(lid - centre)
             est_u = lid_u + wrap_degrees(est - lid)
             est_u = np.where(np.isfinite(lid_u), est_u, centre + wrap_degrees(est - centre))
-            ax.plot(
-                mid, lid_u, color=LIDAR_AT_KITE_COLOR, ls="--", lw=1.8, label="lidar at kite height"
-            )
             valid = w["valid"].to_numpy(bool)
-            ax.plot(
+            g = _regular(
+                pd.DataFrame({"lidar": lid_u, "est": np.where(valid, est_u, np.nan)}),
                 mid,
-                np.where(valid, est_u, np.nan),
+                comparison.profile.averaging_period,
+            )
+            ax.plot(
+                g.index,
+                g["lidar"],
+                color=LIDAR_AT_KITE_COLOR,
+                ls="--",
+                lw=1.8,
+                label="lidar at kite height",
+            )
+            ax.plot(
+                g.index,
+                g["est"],
                 color=ESTIMATE_COLOR,
                 marker="o",
                 ms=3,
@@ -212,8 +253,7 @@ def _scatter_panel(ax, x, y, *, color, label, min_speed: float) -> None:  # noqa
 
 
 def figure_scatter(comparison: Comparison) -> Figure:
-    """Estimate against lidar (speed; both matches) with the fitted line through the origin "
-    "and 1:1."""
+    """Estimate against lidar speed (both matches), fitted line through the origin and 1:1."""
     s = comparison.settings
     with plt.style.context(STYLE):
         fig = _figure(figsize=(9.0, 4.4))

@@ -190,3 +190,12 @@ def test_compare_shear_and_power_density_tables() -> None:
 def test_missing_estimate_columns() -> None:
     with pytest.raises(MissingColumnError, match="wind_direction"):
         compare(pd.DataFrame({"time": [], "height": [], "wind_speed": []}), synthetic_profile())
+
+
+def test_per_height_needs_window_coverage() -> None:
+    profile = synthetic_profile(n=6)
+    est = synthetic_estimate(profile, converged_share=0.75)
+    c = compare(est, profile)
+    valid_starts = set(c.per_height.loc[c.per_height["valid"], "interval_start"])
+    assert valid_starts == set(c.windows.loc[c.windows["valid"], "interval_start"])
+    assert len(valid_starts) == 4
