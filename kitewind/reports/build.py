@@ -266,6 +266,17 @@ def build_report(
                 KitewindWarning,
                 stacklevel=2,
             )
+        elif (
+            comparison.windows["valid"].any()
+            and not comparison.windows.loc[comparison.windows["valid"], "lidar_in_range"].any()
+        ):
+            warnings.warn(
+                "no valid ten-minute window has lidar data at the kite height (lidar availability "
+                f"below {comparison.settings.lidar_min_availability:g} % or kite outside "
+                "the lidar's heights)",
+                KitewindWarning,
+                stacklevel=2,
+            )
         elif not comparison.windows["valid"].any():
             warnings.warn(
                 "no ten-minute window reaches the coverage threshold "

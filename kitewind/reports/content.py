@@ -251,7 +251,9 @@ def build_content(
             ),
         ),
         (
-            "intervals in files",
+            "intervals compared"
+            if original_period and original_period != profile.averaging_period
+            else "intervals in files",
             f"{len(profile)} ({fmt_time(profile.interval_start[0]) if len(profile) else '–'} – "
             f"{fmt_time(profile.interval_end[-1]) if len(profile) else '–'})",
         ),
@@ -299,7 +301,9 @@ def build_content(
     shear_rows = [
         {
             "profile": shear_names.get(r["profile"], r["profile"]),
-            "heights": f"{fmt(r['height_min'], 0)}–{fmt(r['height_max'], 0)}",
+            "heights": f"{fmt(r['height_min'], 0)}–{fmt(r['height_max'], 0)}"
+            if np.isfinite(r["height_min"])
+            else "–",
             "n_heights": fmt(r["n_heights"]),
             "alpha": fmt(r["alpha"], 3),
             "reference_speed": fmt(r["reference_speed"]),

@@ -86,7 +86,13 @@ def _no_data(ax, text: str = "no valid ten-minute windows") -> None:  # noqa: AN
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.4")
 
 
-def _time_axis(ax) -> None:  # noqa: ANN001
+def _time_axis(ax, windows: pd.DataFrame | None = None) -> None:  # noqa: ANN001
+    if windows is not None and len(windows):
+        start = pd.DatetimeIndex(windows["interval_start"]).min()
+        end = pd.DatetimeIndex(windows["interval_end"]).max()
+        ax.set_xlim(
+            start.tz_convert("UTC").tz_localize(None), end.tz_convert("UTC").tz_localize(None)
+        )
     locator = matplotlib.dates.AutoDateLocator(minticks=3, maxticks=8)
     ax.xaxis.set_major_locator(locator)
     ax.xaxis.set_major_formatter(matplotlib.dates.ConciseDateFormatter(locator, tz="UTC"))
@@ -146,7 +152,7 @@ def figure_wind_speed_time(comparison: Comparison) -> Figure:
                     ms=5,
                     label="estimate, low coverage",
                 )
-            _time_axis(ax)
+            _time_axis(ax, w)
             ax.legend(ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         else:
             _no_data(ax)
@@ -187,7 +193,7 @@ def figure_altitude(comparison: Comparison) -> Figure:
             for h in comparison.profile.heights:
                 ax.axhline(h, color="0.6", lw=0.6, ls=":")
             ax.plot([], [], color="0.6", lw=0.6, ls=":", label="lidar heights")
-            _time_axis(ax)
+            _time_axis(ax, w)
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
         else:
             _no_data(ax)
@@ -234,7 +240,7 @@ def figure_direction_time(comparison: Comparison) -> Figure:
                 ms=3,
                 label="estimate (vector mean)",
             )
-            _time_axis(ax)
+            _time_axis(ax, w)
             ticks = ax.get_yticks()
             ax.set_yticks(ticks)
             ax.set_yticklabels([f"{np.mod(t, 360):.0f}" for t in ticks])
