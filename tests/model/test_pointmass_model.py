@@ -1,0 +1,369 @@
+"""Tests of the point-mass tethered-kite model (hand-derived limits and invariants)."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numba
+import numpy as np
+import pytest
+
+from kitewind.data_formats.systems import load_system
+from kitewind.model import (
+    ANGLE_MASK,
+    IA,
+    ICD,
+    ICL,
+    ICU,
+    IV,
+    IW,
+    IX,
+    MEASUREMENT_NAMES,
+    NU,
+    NX,
+    NZ,
+    P_DRUM_INERTIA,
+    P_DRUM_RADIUS,
+    P_GRAVITY,
+    P_KITE_MASS,
+    P_RHO,
+    P_TETHER_CD,
+    P_TETHER_DIAMETER,
+    P_TETHER_DRAG_WEIGHTING,
+    P_TETHER_MU,
+    STATE_NAMES,
+    Z_ACCELERATION,
+    Z_AIRSPEED_SQUARED,
+    Z_AZIMUTH,
+    Z_ELEVATION,
+    Z_FORCE,
+    Z_GPS_POSITION,
+    Z_GPS_VELOCITY,
+    Z_LENGTH,
+    Z_REELOUT_SPEED,
+    aerodynamic_force,
+    fx,
+    fx_into,
+    hx,
+    input_vector,
+    kite_acceleration,
+    model_acceleration,
+    pack_parameters,
+    state_vector,
+    tether_tension,
+)
+
+SYSTEM = load_system("ek30")
+P = pack_parameters(SYSTEM)
+
+
+def _mass(p: np.ndarray, length: float) -> float:
+    return p[P_KITE_MASS] + p[P_TETHER_MU] * length / 3.0  # kite_volume is 0 for ek30
+
+
+def _flying_state():
+    x = np.array([120.0, 40.0, 160.0])
+    v = np.array([-5.0, 28.0, 6.0])
+    return x, v, np.array([8.0, 1.0])
+
+
+def test_layout_constants():
+    assert NX == 14 and len(STATE_NAMES) == NX and NZ == len(MEASUREMENT_NAMES) == 15
+    assert NU == 6
+    assert [STATE_NAMES[i] for i in range(NX)][IW] == ["wind_x", "wind_y"]
+    assert STATE_NAMES[ICL] == "c_L" and STATE_NAMES[ICD] == "c_D" and STATE_NAMES[ICU] == "c_u"
+    assert list(np.flatnonzero(ANGLE_MASK)) == [Z_ELEVATION, Z_AZIMUTH]
+    assert MEASUREMENT_NAMES[:4] == ("tether_length", "tether_elevation", "tether_azimuth",
+                                     "tether_force")
+
+
+def test_rigid_rod_limit_of_torque_mode():
+    x, v, w = _flying_state()
+    length = float(np.linalg.norm(x))
+    r = x / length
+    f = aerodynamic_force(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.2, params=P).total
+    vt2 = v @ v - (r @ v) ** 2
+    rod = r @ f + _mass(P, length) * vt2 / length  # hand formula with the centripetal term
+    stiff = P.copy()
+    stiff[P_DRUM_INERTIA] = 1e12
+    lam = tether_tension(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.2, params=stiff,
+                         torque=700.0, mode="torque")
+    assert lam == pytest.approx(rod, rel=1e-9)
+    # reel-speed mode at zero reel acceleration is the same rigid rod
+    lam_rs = tether_tension(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.2, params=P,
+                            reelout_acceleration=0.0, mode="reel-speed")
+    assert lam_rs == pytest.approx(rod, rel=1e-12)
+    # the centripetal term is there and of the expected size (m v_t^2 / L)
+    assert _mass(P, length) * vt2 / length == pytest.approx(
+        lam_rs - r @ f, rel=1e-12)
+
+
+def test_free_winch_limit_of_torque_mode():
+    x, v, w = _flying_state()
+    free = P.copy()
+    free[P_DRUM_INERTIA] = 1e-12
+    for torque in (-300.0, 0.0, 850.0):
+        lam = tether_tension(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.0, params=free,
+                             torque=torque, mode="torque")
+        assert lam == pytest.approx(torque / free[P_DRUM_RADIUS], abs=1e-6)
+
+
+def test_torque_mode_satisfies_drum_and_constraint_equations():
+    x, v, w = _flying_state()
+    length = float(np.linalg.norm(x))
+    r = x / length
+    torque = 900.0
+    kw = dict(c_L=0.8, c_D=0.15, c_u=0.3, steering=-0.1, params=P, torque=torque, mode="torque")
+    lam = tether_tension(x, v, w, **kw)
+    a = kite_acceleration(x, v, w, **kw)
+    j, rad = P[P_DRUM_INERTIA], P[P_DRUM_RADIUS]
+    lddot = (rad * lam - torque) / j * rad  # J L''/R = R lambda - T
+    vt2 = v @ v - (r @ v) ** 2
+    assert r @ a == pytest.approx(lddot - vt2 / length, rel=1e-9, abs=1e-9)
+    # Newton: m a = F - lambda r
+    f = aerodynamic_force(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=-0.1, params=P).total
+    np.testing.assert_allclose(_mass(P, length) * a, f - lam * r, rtol=1e-10, atol=1e-8)
+    # positive braking torque lowers the reel-out acceleration: T/R enters the tension
+    lam2 = tether_tension(x, v, w, **{**kw, "torque": torque + 100.0})
+    assert lam2 > lam
+
+
+def test_static_equilibrium_matches_hand_calculation():
+    # kite at rest on a fixed 200 m tether in a steady 9 m/s wind along +x: the airspeed is
+    # the wind, lift is vertical, drag and (s/L-weighted) tether drag horizontal; the kite
+    # hangs at the elevation where the resultant is along the tether.
+    rho, area = P[P_RHO], SYSTEM.kite_area
+    c_l, c_d, wind, length = 0.8, 0.15, 9.0, 200.0
+    q_dyn = 0.5 * rho * wind**2
+    lift = q_dyn * area * c_l
+    drag = q_dyn * area * c_d
+    tether_drag = q_dyn * P[P_TETHER_DIAMETER] * P[P_TETHER_CD] * length * 0.5  # int s ds
+    weight = (SYSTEM.kite_mass + 0.5 * P[P_TETHER_MU] * length) * P[P_GRAVITY]
+    fx_, fz_ = drag + tether_drag, lift - weight
+    elevation = math.atan2(fz_, fx_)
+    x = length * np.array([math.cos(elevation), 0.0, math.sin(elevation)])
+    v = np.zeros(3)
+    lam = tether_tension(x, v, [wind, 0.0], c_L=c_l, c_D=c_d, c_u=0.3, steering=0.0,
+                         params=P)
+    a = kite_acceleration(x, v, [wind, 0.0], c_L=c_l, c_D=c_d, c_u=0.3, steering=0.0,
+                          params=P)
+    assert lam == pytest.approx(math.hypot(fx_, fz_), rel=1e-9)
+    assert np.abs(a).max() < 1e-9
+    # the same kite with the paper's unweighted tether drag feels twice the tether drag
+    paper = P.copy()
+    paper[P_TETHER_DRAG_WEIGHTING] = 0.0
+    parts = aerodynamic_force(x, v, [wind, 0.0], c_L=c_l, c_D=c_d, c_u=0.3, steering=0.0,
+                              params=paper)
+    assert parts.tether_drag[0] == pytest.approx(2 * tether_drag, rel=1e-9)
+
+
+def test_crosswind_steady_flight_hand_calculation():
+    # straight crosswind flight, kite at the wind-window centre at elevation 0 on a rigid
+    # rod: v along +y, wind along +x. The tension is the radial force plus m v^2 / L.
+    length, speed, wind = 200.0, 30.0, 8.0
+    x = np.array([length, 0.0, 0.0])
+    v = np.array([0.0, speed, 0.0])
+    p = P.copy()
+    p[P_TETHER_CD] = 0.0
+    c_l, c_d = 0.8, 0.15
+    va = np.array([wind, -speed, 0.0])
+    q = 0.5 * p[P_RHO] * SYSTEM.kite_area * float(va @ va)
+    # Z0 is r minus its component along v_a, normalised
+    e = va / np.linalg.norm(va)
+    z0 = np.array([1.0, 0.0, 0.0]) - e[0] * e
+    z0 /= np.linalg.norm(z0)
+    force_x = q * c_l * z0[0] + q * c_d * e[0]
+    m = _mass(p, length)
+    expected = force_x + m * speed**2 / length
+    lam = tether_tension(x, v, [wind, 0.0], c_L=c_l, c_D=c_d, c_u=0.3, steering=0.0, params=p)
+    assert lam == pytest.approx(expected, rel=1e-12)
+    # with L/D = c_L/c_D the kite is in tangential balance when v/w = c_L/c_D (no gravity)
+    p[P_GRAVITY] = 0.0
+    v_eq = np.array([0.0, wind * c_l / c_d, 0.0])
+    a = kite_acceleration(x, v_eq, [wind, 0.0], c_L=c_l, c_D=c_d, c_u=0.3, steering=0.0,
+                          params=p)
+    assert abs(a[1]) < 1e-9 and abs(a[2]) < 1e-9
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_lift_is_perpendicular_to_airspeed_and_points_away(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(50):
+        x = rng.normal(size=3) * 100 + np.array([100, 0, 150])
+        v = rng.normal(size=3) * 20
+        w = rng.normal(size=2) * 8
+        steer = rng.uniform(-1, 1)
+        parts = aerodynamic_force(x, v, w, c_L=0.9, c_D=0.1, c_u=0.4, steering=steer, params=P)
+        va = np.array([w[0], w[1], 0.0]) - v
+        lift = parts.lift
+        assert abs(lift @ va) < 1e-9 * np.linalg.norm(lift) * np.linalg.norm(va)
+        expected = 0.5 * P[P_RHO] * SYSTEM.kite_area * 0.9 * (va @ va)
+        assert np.linalg.norm(lift) == pytest.approx(expected, rel=1e-12)
+        np.testing.assert_allclose(np.cross(parts.drag, va), 0.0, atol=1e-9 * (va @ va))
+        unrolled = aerodynamic_force(x, v, w, c_L=0.9, c_D=0.1, c_u=0.4, steering=0.0, params=P)
+        assert unrolled.lift @ x > 0  # away from the ground station
+
+
+def test_roll_sign_positive_steering_turns_right():
+    # kite at azimuth 0, elevation 30 deg, flying straight up the window (course chi = 0).
+    # Its right wing (pilot facing the flight direction, head away from the station) is
+    # +e_azimuth = +y: positive steering must push the kite toward +y and increase chi.
+    el = math.radians(30.0)
+    length = 200.0
+    r = np.array([math.cos(el), 0.0, math.sin(el)])
+    e_el = np.array([-math.sin(el), 0.0, math.cos(el)])
+    x = length * r
+    v = 25.0 * e_el
+    w = np.array([9.0, 0.0])
+    right = aerodynamic_force(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.5, params=P).lift
+    left = aerodynamic_force(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=-0.5, params=P).lift
+    assert right[1] > 0 > left[1]
+    roll = math.atan2(right[1], np.linalg.norm(right[[0, 2]]))
+    assert roll == pytest.approx(0.15, rel=1e-9)  # psi = c_u u, here v_a lies in the x-z plane
+    # integrate 0.5 s with the filter step: the course angle turns positive
+    u = input_vector(steering=0.5, length=length, reelout_speed=0.0)
+    q = state_vector(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3)
+    q[IA], _ = model_acceleration(q, u, P)
+    for _ in range(50):
+        q = fx(q, u, P, 0.01)
+    rr = q[IX] / np.linalg.norm(q[IX])
+    e_az = np.array([-rr[1], rr[0], 0.0]) / math.hypot(rr[0], rr[1])
+    e_up = np.cross(rr, e_az)
+    chi = math.atan2(q[IV] @ e_az, q[IV] @ e_up)
+    assert chi > 0.05
+
+
+def test_hx_measurements():
+    x, v, w = _flying_state()
+    q = state_vector(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, acceleration=[1.0, 2.0, 3.0])
+    u = input_vector(steering=0.1, length=float(np.linalg.norm(x)), reelout_speed=2.0)
+    z = hx(q, u, P)
+    r = float(np.linalg.norm(x))
+    assert z[Z_LENGTH] == pytest.approx(r)
+    assert z[Z_ELEVATION] == pytest.approx(math.asin(x[2] / r))
+    assert z[Z_AZIMUTH] == pytest.approx(math.atan2(x[1], x[0]))
+    np.testing.assert_array_equal(z[Z_ACCELERATION], [1.0, 2.0, 3.0])
+    assert z[Z_AIRSPEED_SQUARED] == pytest.approx(np.sum((np.r_[w, 0.0] - v) ** 2))
+    np.testing.assert_array_equal(z[Z_GPS_POSITION], x)
+    np.testing.assert_array_equal(z[Z_GPS_VELOCITY], v)
+    assert z[Z_REELOUT_SPEED] == pytest.approx(x @ v / r)
+    assert z[Z_FORCE] == pytest.approx(tether_tension(
+        x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.1, params=P))
+
+
+def test_fx_projects_onto_measured_length_and_speed():
+    x, v, w = _flying_state()
+    q = state_vector(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3)
+    u = input_vector(steering=0.0, length=250.0, reelout_speed=3.5, reelout_acceleration=0.2)
+    q1 = fx(q, u, P, 0.01)
+    assert np.linalg.norm(q1[IX]) == pytest.approx(250.0, rel=1e-14)
+    assert q1[IX] @ q1[IV] / 250.0 == pytest.approx(3.5, rel=1e-12)
+    # the new acceleration is the model's at the new state
+    a, _ = model_acceleration(q1, u, P)
+    np.testing.assert_allclose(q1[IA], a)
+    # parameters are random walks: fx leaves them alone
+    np.testing.assert_array_equal(q1[9:], q[9:])
+    # in place gives the same
+    q2 = q.copy()
+    fx_into(q2, u, P, 0.01, q2)
+    np.testing.assert_array_equal(q1, q2)
+
+
+@numba.njit(cache=True)
+def _run(q, p, steps, dt, steer):
+    """Fly ``steps`` filter steps on a slow reel schedule; return the max constraint errors."""
+    u = np.zeros(6)
+    max_len = 0.0
+    max_speed = 0.0
+    omega = 2 * math.pi / 600.0
+    for k in range(1, steps + 1):
+        t = k * dt
+        length = 200.0 + 50.0 * math.sin(omega * t)
+        speed = 50.0 * omega * math.cos(omega * t)
+        u[0] = steer
+        u[1] = length
+        u[2] = speed
+        u[3] = -50.0 * omega * omega * math.sin(omega * t)
+        u[4] = np.nan
+        u[5] = 0.0
+        q = fx(q, u, p, dt)
+        r = math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2)
+        max_len = max(max_len, abs(r - length))
+        max_speed = max(max_speed, abs((q[0] * q[3] + q[1] * q[4] + q[2] * q[5]) / r - speed))
+        if not (q[2] > 0.0):
+            return q, max_len, max_speed, k
+    return q, max_len, max_speed, steps
+
+
+def test_constraint_holds_over_one_hour_at_100_hz():
+    # reel-speed mode, pumping-like reel schedule; the figure-eight flight over an hour is
+    # tested with the simulator (tests/simulation/test_pointmass.py)
+    el = math.radians(40.0)
+    x = 200.0 * np.array([math.cos(el), 0.0, math.sin(el)])
+    q = state_vector(x, np.zeros(3), [8.0, 0.0], c_L=0.8, c_D=0.15, c_u=0.3)
+    u = input_vector(length=200.0, reelout_speed=50.0 * 2 * math.pi / 600.0)
+    q[IA], _ = model_acceleration(q, u, P)
+    q, max_len, max_speed, steps = _run(q, P, 360_000, 0.01, 0.0)
+    assert steps == 360_000 and np.all(np.isfinite(q))
+    assert max_len < 1e-9 and max_speed < 1e-9
+
+
+def test_centripetal_term_keeps_the_kite_on_the_sphere_without_projection():
+    # no aerodynamics, no gravity: the kite circles on a rigid 200 m rod at 30 m/s. The model
+    # tension must supply m v_t^2 / L; with the paper's x.x'' = L L'' the radial acceleration
+    # would be off by v_t^2 / L = 4.5 m/s^2 and |x| would grow by ~2 m within one second.
+    p = P.copy()
+    p[P_GRAVITY] = 0.0
+    p[P_TETHER_CD] = 0.0
+    q = state_vector([200.0, 0.0, 0.0], [0.0, 30.0, 0.0], [0.0, 0.0], c_L=0.0, c_D=0.0, c_u=0.0)
+    u = input_vector(length=np.nan, reelout_speed=np.nan, reelout_acceleration=0.0)
+    q[IA], lam = model_acceleration(q, u, p)
+    assert lam == pytest.approx(_mass(p, 200.0) * 30.0**2 / 200.0, rel=1e-12)
+    worst = 0.0
+    for _ in range(1000):  # 10 s, about a quarter turn
+        q = fx(q, u, p, 0.01)
+        worst = max(worst, abs(np.linalg.norm(q[IX]) - 200.0))
+    assert worst < 0.05
+    # the explicit step gains kinetic energy by a factor 1 + (omega dt)^2 per step, a known
+    # property of the scheme (0.11 % in speed over these 10 s at omega = 0.15 rad/s)
+    growth = math.sqrt(1.0 + (30.0 / 200.0 * 0.01) ** 2) ** 1000
+    assert np.linalg.norm(q[IV]) == pytest.approx(30.0 * growth, rel=1e-4)
+
+
+@pytest.mark.parametrize("mode", ["reel-speed", "torque"])
+def test_fx_hx_finite_for_random_and_degenerate_states(mode):
+    rng = np.random.default_rng(42)
+    cases = []
+    for _ in range(300):
+        q = np.empty(NX)
+        q[IX] = rng.normal(size=3) * 200
+        q[IV] = rng.normal(size=3) * 40
+        q[IA] = rng.normal(size=3) * 50
+        q[IW] = rng.normal(size=2) * 10
+        q[ICL], q[ICD], q[ICU] = rng.uniform(-0.5, 2), rng.uniform(-0.1, 0.5), rng.normal()
+        cases.append(q)
+    zero = np.zeros(NX)
+    cases.append(zero)  # kite at the station, at rest, no wind
+    along = state_vector([100.0, 0, 100], [0, 0, 0], [0, 0], c_L=1, c_D=0.1, c_u=0.3)
+    cases.append(along)  # no airspeed at all
+    radial = state_vector([100.0, 0, 0], [-8, 0, 0], [0, 0], c_L=1, c_D=0.1, c_u=0.3)
+    cases.append(radial)  # airspeed along the tether
+    for q in cases:
+        u = input_vector(steering=rng.uniform(-1, 1), length=abs(rng.normal()) * 200,
+                         reelout_speed=rng.normal() * 3, reelout_acceleration=rng.normal(),
+                         torque=rng.normal() * 500, mode=mode)
+        assert np.all(np.isfinite(fx(q, u, P, 0.01)))
+        assert np.all(np.isfinite(hx(q, u, P)))
+
+
+def test_pack_parameters_accepts_system_and_duck_type():
+    p = pack_parameters(SYSTEM)
+    assert p[P_TETHER_MU] == pytest.approx(0.013, rel=1e-3)  # 1.3 kg/100 m
+    duck = SimpleNamespace(**{k: getattr(SYSTEM, k) for k in (
+        "air_density", "kite_area", "kite_mass", "kite_volume", "tether_mass_per_length",
+        "tether_diameter", "tether_drag_coefficient", "drum_inertia", "drum_radius")})
+    np.testing.assert_array_equal(pack_parameters(duck), p)
+    assert pack_parameters(SYSTEM, tether_drag_weighting="paper")[P_TETHER_DRAG_WEIGHTING] == 0
+    with pytest.raises(ValueError):
+        pack_parameters(SYSTEM, tether_drag_weighting="half")
