@@ -285,7 +285,9 @@ def ten_minute_windows(
         ``interval_start``, ``interval_end`` (UTC), ``n_samples``, ``n_converged``,
         ``coverage`` [-], ``valid`` (coverage ≥ threshold), ``height_min``, ``height_mean``,
         ``height_max`` [m], ``wind_speed`` (scalar mean) and ``wind_speed_vector`` (speed of
-        the mean vector) [m/s], ``wind_speed_std`` [m/s], ``wind_direction`` (vector mean)
+        the mean vector) [m/s], ``wind_speed_sample_std`` (spread of the estimate in the
+        window) and ``wind_speed_uncertainty`` (mean of the estimator's ``wind_speed_std``)
+        [m/s], ``wind_direction`` (vector mean)
         [deg], ``lidar_wind_speed``, ``lidar_wind_direction`` at the mean kite height, and
         ``lidar_in_range`` (the mean height lies within the lidar's valid heights).
     """
@@ -297,6 +299,7 @@ def ten_minute_windows(
     use = (widx >= 0) & est["converged"].to_numpy() & np.isfinite(est["wind_speed"].to_numpy(float))
     total = pd.Series(widx[widx >= 0]).value_counts()
     sub = est.loc[use, ["height", "wind_speed", "wind_direction"]].astype(float).copy()
+    sub["unc"] = est.loc[use, "wind_speed_std"].astype(float) if "wind_speed_std" in est else np.nan
     sub["w"] = widx[use]
     rad = np.deg2rad(sub["wind_direction"].to_numpy())
     sub["_s"] = sub["wind_speed"] * np.sin(rad)
@@ -309,7 +312,8 @@ def ten_minute_windows(
             "height_mean": g["height"].mean(),
             "height_max": g["height"].max(),
             "wind_speed": g["wind_speed"].mean(),
-            "wind_speed_std": g["wind_speed"].std(ddof=0),
+            "wind_speed_sample_std": g["wind_speed"].std(ddof=0),
+            "wind_speed_uncertainty": g["unc"].mean(),
             "_s": g["_s"].mean(),
             "_c": g["_c"].mean(),
         }
