@@ -712,6 +712,8 @@ LIDAR_FORMATS: tuple[str, ...] = (
 def detect_lidar_format(path: PathLike) -> str | None:
     """Name of the lidar format of a file, or ``None`` if no reader recognises it."""
     path = Path(path)
+    if not path.is_file():
+        return None
     head = _sniff(path)
     for name, (sniff, _) in _formats().items():
         if sniff(head, path):

@@ -147,9 +147,7 @@ def _metadata(header: dict[str, str]) -> dict[str, Any]:
     return meta
 
 
-def _parse_windcube(
-    text: str, source: str, *, kind: str
-) -> tuple[pd.DataFrame, dict[str, str], int]:
+def _parse_windcube(text: str, source: str) -> tuple[pd.DataFrame, dict[str, str], int]:
     lines = text.splitlines()
     header, col = _parse_header(lines, source)
     body = "\n".join(lines[col:])
@@ -283,7 +281,7 @@ def read_windcube_sta(
     """
     text, source = read_text(path_or_buffer, encoding=ENCODING)
     source = source or "<windcube .sta>"
-    frame, header, _ = _parse_windcube(text, source, kind="sta")
+    frame, header, _ = _parse_windcube(text, source)
     stamp_col = next(
         (c for c in frame.columns if c.startswith("Timestamp")), "Timestamp (end of interval)"
     )
@@ -330,7 +328,7 @@ def read_windcube_rtd(
     """
     text, source = read_text(path_or_buffer, encoding=ENCODING)
     source = source or "<windcube .rtd>"
-    frame, header, _ = _parse_windcube(text, source, kind="rtd")
+    frame, header, _ = _parse_windcube(text, source)
     stamps = _stamps(frame, header, "Timestamp", "%Y/%m/%d %H:%M:%S.%f", source)
     return _build(
         frame,

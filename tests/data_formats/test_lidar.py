@@ -168,3 +168,10 @@ def test_parse_utc_offset(text: str, hours: float) -> None:
 def test_parse_utc_offset_rejects_garbage() -> None:
     with pytest.raises(FormatError):
         parse_utc_offset("Paris")
+
+
+def test_detection_of_directories_and_binary(tmp_path: Path) -> None:
+    assert detect_lidar_format(tmp_path) is None
+    binary = tmp_path / "log.mcap"
+    binary.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)))
+    assert detect_lidar_format(binary) is None

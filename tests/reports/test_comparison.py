@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from lidar_synthetic import HEIGHTS, synthetic_estimate, synthetic_profile
 
 from kitewind.data_formats.lidar import build_profile
@@ -199,3 +201,25 @@ def test_per_height_needs_window_coverage() -> None:
     valid_starts = set(c.per_height.loc[c.per_height["valid"], "interval_start"])
     assert valid_starts == set(c.windows.loc[c.windows["valid"], "interval_start"])
     assert len(valid_starts) == 4
+
+
+@given(st.floats(-1e4, 1e4, allow_nan=False))
+def test_wrap_degrees_property(angle: float) -> None:
+    w = float(wrap_degrees(angle))
+    assert -180.0 < w <= 180.0
+    assert np.isclose(np.mod(w - angle + 180.0, 360.0) - 180.0, 0.0, atol=1e-6)
+
+
+@given(
+    st.lists(st.floats(0.0, 359.9), min_size=1, max_size=20),
+    st.floats(-720.0, 720.0),
+)
+def test_vector_mean_rotates_with_the_data(directions: list[float], rotation: float) -> None:
+    base = vector_mean_direction(directions)
+    rotated = vector_mean_direction(np.mod(np.array(directions) + rotation, 360.0))
+    if np.isfinite(base):
+        spread = np.hypot(
+            np.mean(np.sin(np.deg2rad(directions))), np.mean(np.cos(np.deg2rad(directions)))
+        )
+        if spread > 1e-3:
+            assert abs(float(wrap_degrees(rotated - base - rotation))) < 1e-4
