@@ -115,14 +115,14 @@ QS_DIAG = np.array([1e-3] * 3 + [0.1] * 3 + [50 * 0.01] * 3 + [2e-4] * 2 + [5e-4
 
 @nb.njit(cache=True)
 def _simulate(x0, u, p, dt, Rs, seed):
-    np.random.seed(seed)
+    np.random.seed(seed)  # noqa: NPY002 - numba's supported RNG in nopython mode
     N = u.shape[0]
     z = np.empty((N, 15), dtype=np.float32)
     x = x0.copy()
     for k in range(N):
         zk = toy_hx(x, u[k], p)
         for j in range(15):
-            z[k, j] = zk[j] + Rs[j] * np.random.standard_normal()
+            z[k, j] = zk[j] + Rs[j] * np.random.standard_normal()  # noqa: NPY002
         x = toy_fx(x, u[k], p, dt)
     return z
 
@@ -231,7 +231,7 @@ def rss_child(N: int, keep_smoothed: bool) -> None:
                        sink=None if keep_smoothed else sink, chunk=100000)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    ok = bool(np.isfinite(res.x).all()) if keep_smoothed else np.isfinite(checksum[0])
+    ok = bool(np.isfinite(res.x).all() if keep_smoothed else np.isfinite(checksum[0]))
     print(json.dumps(dict(steps=N, keep_smoothed=keep_smoothed, peak_rss_mb=peak,
                           rss_after_inputs_mb=after_data, wall_s=wall,
                           us_per_step=wall / N * 1e6, finite=ok)))

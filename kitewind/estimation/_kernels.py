@@ -226,12 +226,13 @@ def clamp(x, xmin, xmax):  # pragma: no cover
 
 
 def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, xmin, xmax,
-                 k0, k1, n_total, out_off, out_x, out_std, out_nis, out_dof, rej, acc, stats,
-                 ck_every, ck_x, ck_S, seg_xf, seg_Sf, seg_Xp, seg_xpr):  # pragma: no cover
+                 fx_off, k0, k1, n_total, out_off, out_x, out_std, out_nis, out_dof, rej, acc,
+                 stats, ck_every, ck_x, ck_S, seg_xf, seg_Sf, seg_Xp, seg_xpr):  # pragma: no cover
     """Run the filter over steps ``k0 ≤ k < k1`` (state ``x, S`` = prior at ``k0``, in place).
 
     At each step: measurement update with ``z[k]`` and ``u[k]``, store, then (unless ``k`` is
-    the last step of the log) time update to ``k + 1`` with ``u[k]``. Storage is optional:
+    the last step of the log) time update to ``k + 1`` with ``u[k + fx_off]`` (``fx_off`` 0
+    or 1). Storage is optional:
     ``out_*`` (rows ``k - out_off``) when ``out_x.shape[0] > 0``; checkpoints of the prior
     ``(x, S)`` at every multiple of ``ck_every`` when ``ck_every > 0``; smoother segment data
     (filtered factor, propagated sigma points, predicted mean; rows ``k - k0``) when
@@ -284,7 +285,7 @@ def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, x
                 Xp = seg_Xp[k - k0]
             else:
                 Xp = Xp_work
-            time_update(fx, x, S, u[k], p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn, stats)
+            time_update(fx, x, S, u[k + fx_off], p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn, stats)
             clamp(x, xmin, xmax)
             if store_seg:
                 for a in range(n):

@@ -144,6 +144,7 @@ class _Problem:
     gate: float
     xmin: np.ndarray
     xmax: np.ndarray
+    fx_off: int
 
     @property
     def n_steps(self) -> int:
@@ -156,21 +157,24 @@ class _Problem:
     def kernel_head(self) -> tuple[Any, ...]:
         w = self.weights
         return (self.u, self.z, self.Qs, self.Rs, self.p, self.dt, self.angle, w.gamma, w.wm,
-                w.c, self.gate, self.xmin, self.xmax)
+                w.c, self.gate, self.xmin, self.xmax, self.fx_off)
 
 
-def _f64(a: Any, name: str, ndim: int) -> np.ndarray:
-    arr = np.asarray(a, dtype=np.float64)
+def _f64(a: Any, name: str, ndim: int, *, allow_f32: bool = False) -> np.ndarray:
+    arr = np.asarray(a)
+    keep = arr.dtype == np.float32 and allow_f32
+    arr = np.asarray(arr, dtype=np.float32 if keep else np.float64)
     if arr.ndim != ndim:
         raise ConfigurationError(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
     if not arr.flags.c_contiguous or not arr.flags.writeable:
-        arr = np.array(arr, dtype=np.float64, order="C")
+        arr = np.array(arr, order="C")
     return arr
 
 
 def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs: Any, p: Any,
              dt: float, angle_mask: Any, alpha: float, beta: float, kappa: float,
-             gate_probability: float | None, x_min: Any, x_max: Any) -> _Problem:
+             gate_probability: float | None, x_min: Any, x_max: Any,
+             fx_next_input: bool = False) -> _Problem:
     check_model_function(fx, "fx")
     check_model_function(hx, "hx")
     x0a = np.array(x0, dtype=np.float64, order="C").reshape(-1)
@@ -182,7 +186,7 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
     Qsa = np.tril(np.array(Qs, dtype=np.float64, order="C"))
     if Qsa.shape != (n, n):
         raise ConfigurationError(f"Qs must have shape ({n}, {n}), got {Qsa.shape}")
-    za = _f64(z, "z", 2)
+    za = _f64(z, "z", 2, allow_f32=True)  # float32 z is used as is (memory)
     ua = _f64(u, "u", 2)
     if ua.shape[0] != za.shape[0]:
         raise ConfigurationError(
@@ -238,7 +242,7 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
             f"hx returned shape {np.shape(z_try)}, expected ({m},) (the columns of z)")
     return _Problem(fx=fx, hx=hx, x0=np.clip(x0a, xmin, xmax), S0=S0a, u=ua, z=za, Qs=Qsa,
                     Rs=Rsa, p=pa, dt=float(dt), angle=angle, weights=weights, gate=gate,
-                    xmin=xmin, xmax=xmax)
+                    xmin=xmin, xmax=xmax, fx_off=1 if fx_next_input else 0)
 
 
 def _empty_seg(n: int) -> tuple[np.ndarray, ...]:
@@ -252,7 +256,7 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
                gate_probability: float | None = 0.9999, x_min: Any = None,
                x_max: Any = None, progress: ProgressCallback | None = None,
                chunk: int = 10000, dtype: Any = np.float64,
-               sink: BlockSink | None = None) -> FilterResult:
+               sink: BlockSink | None = None, fx_next_input: bool = False) -> FilterResult:
     """Run the square-root unscented Kalman filter over a whole log.
 
     Parameters
@@ -266,7 +270,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
     u : array_like, shape (N, nu)
         Model input at each step.
     z : array_like, shape (N, m)
-        Measurements; NaN where a measurement is not available at a step.
+        Measurements; NaN where a measurement is not available at a step. A float32 array is
+        used without a float64 copy (half the memory of a long log); the arithmetic is float64.
     Qs : array_like, shape (n, n)
         Lower-triangular square root of the additive process noise per step.
     Rs : array_like, shape (m,)
@@ -296,6 +301,10 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
         ``sink(start, stop, x_block, std_block)`` receives each chunk's filtered rows
         ``start ≤ k < stop`` in order (blocks are reused: copy them to keep them); then the
         result's ``x`` and ``std`` are ``None``.
+    fx_next_input : bool, optional
+        If True, the prediction from step ``k`` to ``k + 1`` calls ``fx`` with ``u[k + 1]``
+        instead of ``u[k]`` (for a model whose ``fx`` takes the inputs at the time of the
+        state it returns, as :func:`kitewind.model.fx` does). ``hx`` always gets ``u[k]``.
 
     Returns
     -------
@@ -310,7 +319,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
     """
     prob = _prepare(fx, hx, x0=x0, S0=S0, u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt,
                     angle_mask=angle_mask, alpha=alpha, beta=beta, kappa=kappa,
-                    gate_probability=gate_probability, x_min=x_min, x_max=x_max)
+                    gate_probability=gate_probability, x_min=x_min, x_max=x_max,
+                    fx_next_input=fx_next_input)
     dtype = _check_dtype(dtype)
     N, n, m = prob.n_steps, prob.n, prob.z.shape[1]
     chunk = max(int(chunk), 1)

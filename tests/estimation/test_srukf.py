@@ -362,3 +362,13 @@ def test_invalid_inputs():
         run_filter(pend_fx, bearing_hx, **kw)  # hx predicts 2 entries, z has 3 columns
     with pytest.raises(ConfigurationError):
         run_filter(pend_fx, pend_hx, **kw, gate_probability=1.5)
+
+
+def test_fx_next_input_uses_the_following_row():
+    pr = lin_problem(N=120)
+    kw = srukf_kwargs(pr)
+    nxt = run_filter(lin_fx, lin_hx, **kw, fx_next_input=True)
+    shifted = np.vstack([kw["u"][1:], kw["u"][-1:]])
+    ref = run_filter(lin_fx, lin_hx, **{**kw, "u": shifted})  # lin_hx ignores u
+    np.testing.assert_array_equal(nxt.x, ref.x)
+    assert np.abs(nxt.x - run_filter(lin_fx, lin_hx, **kw).x).max() > 1e-6

@@ -1,0 +1,165 @@
+"""Stress cases: a NaN never leaves the filter or the smoother, and every run reaches the end."""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+import pytest
+
+from kitewind.estimation.smoother import run_smoother
+from kitewind.estimation.srukf import run_filter
+
+DT = 0.01
+N = 8000  # 80 s at 100 Hz
+
+
+@nb.njit(cache=True)
+def st_fx(x, u, p, dt):
+    # planar point mass on a spring (stiffness p[0]) dragged by the wind (x[4], 0), drag c_d x[5]
+    out = np.empty(6)
+    if u[0] > 0.5:  # injected model failure
+        out[:] = np.nan
+        return out
+    vax, vay = x[4] - x[2], -x[3]
+    va = np.sqrt(vax * vax + vay * vay)
+    ax = x[5] * va * vax - p[0] * x[0]
+    ay = x[5] * va * vay - p[0] * x[1]
+    out[2] = x[2] + dt * ax
+    out[3] = x[3] + dt * ay
+    out[0] = x[0] + dt * out[2]
+    out[1] = x[1] + dt * out[3]
+    out[4] = x[4]
+    out[5] = x[5]
+    return out
+
+
+@nb.njit(cache=True)
+def st_hx(x, u, p):
+    z = np.empty(5)
+    z[0] = x[0]
+    z[1] = x[1]
+    z[2] = np.arctan2(x[1], x[0])
+    vax, vay = x[4] - x[2], -x[3]
+    z[3] = vax * vax + vay * vay
+    z[4] = np.sqrt(x[2] * x[2] + x[3] * x[3])
+    if u[1] > 0.5:  # injected non-finite prediction
+        z[3] = np.inf
+    return z
+
+
+ANGLE = np.array([False, False, True, False, False])
+RS = np.array([0.5, 0.5, np.radians(2.0), 2.0, 0.2])
+
+
+def _truth_and_data(seed=0):
+    rng = np.random.default_rng(seed)
+    u = np.zeros((N, 2))
+    p = np.array([0.4])
+    x = np.array([10.0, -5.0, 0.0, 3.0, 8.0, 0.05])
+    z = np.empty((N, 5))
+    xs = np.empty((N, 6))
+    for k in range(N):
+        xs[k] = x
+        z[k] = st_hx(x, u[k], p) + RS * rng.standard_normal(5)
+        x = st_fx(x, u[k], p, DT)
+    z[:, 2] = np.arctan2(np.sin(z[:, 2]), np.cos(z[:, 2]))
+    return xs, u, z, p
+
+
+XS, U, Z, P = _truth_and_data()
+
+
+def base_kwargs():
+    return dict(x0=np.array([9.0, -4.0, 0.5, 2.0, 6.0, 0.04]),
+                S0=np.diag([2.0, 2.0, 1.0, 1.0, 3.0, 0.02]), u=U.copy(), z=Z.copy(),
+                Qs=np.diag([1e-3, 1e-3, 0.05, 0.05, 1e-3, 1e-5]), Rs=RS.copy(), p=P, dt=DT,
+                angle_mask=ANGLE)
+
+
+def case(name):
+    kw = base_kwargs()
+    if name == "tiny_R":
+        kw["Rs"] = np.full(5, 1e-9)
+    elif name == "huge_P0":
+        kw["S0"][:4, :4] *= 1e3  # position 2 km, velocity 1 km/s: the filter recovers
+    elif name == "absurd_P0":
+        # 1e6 everywhere (also wind and c_D): the sigma points leave physics (c_D ~ ±2e4,
+        # |v_a|² ~ 1e9), the estimate diverges (a negative c_D accelerates the mass; 1e3 on
+        # all states does the same) and the requirement is only that it stays finite.
+        kw["S0"] = np.eye(6) * 1e6
+    elif name == "frozen_parameter":
+        kw["Qs"][5, 5] = 0.0
+        kw["S0"][5, 5] = 0.0
+    elif name == "blackout_60s":
+        kw["z"][1000:7000] = np.nan
+    elif name == "spike_10_sigma":
+        kw["z"][4000, 0] += 10 * RS[0]
+        kw["z"][4000, 3] -= 10 * RS[3]
+    elif name == "model_failure":
+        kw["u"][2000:2010, 0] = 1.0
+    elif name == "nonfinite_prediction":
+        kw["u"][3000:3100, 1] = 1.0
+    elif name == "everything":
+        kw["Rs"][0] = 1e-9
+        kw["S0"][:4, :4] *= 1e3
+        kw["Qs"][5, 5] = 0.0
+        kw["z"][1000:7000] = np.nan
+        kw["z"][7500, 1] += 10 * RS[1]
+        kw["u"][2000:2010, 0] = 1.0
+        kw["u"][7600:7700, 1] = 1.0
+    return kw
+
+
+CASES = ["tiny_R", "huge_P0", "absurd_P0", "frozen_parameter", "blackout_60s", "spike_10_sigma",
+         "model_failure", "nonfinite_prediction", "everything"]
+
+
+def assert_all_finite(res, names):
+    for name in names:
+        arr = getattr(res, name)
+        assert np.all(np.isfinite(arr)), f"non-finite {name}"
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_filter_and_smoother_run_to_the_end_with_finite_output(name):
+    kw = case(name)
+    filt = run_filter(st_fx, st_hx, **kw)
+    assert filt.x.shape == (N, 6)
+    assert_all_finite(filt, ["x", "std", "nis", "x_final", "S_final"])
+    sm = run_smoother(st_fx, st_hx, **kw, checkpoint_every=997)
+    assert_all_finite(sm, ["x", "std", "x_filter", "std_filter", "nis"])
+    np.testing.assert_array_equal(sm.x_filter, filt.x)
+    if name != "absurd_P0":
+        assert np.all(sm.std <= sm.std_filter * (1 + 1e-6) + 1e-9)  # smoothing never loses
+    if name == "frozen_parameter":
+        assert np.all(filt.x[:, 5] == kw["x0"][5]) and np.all(sm.x[:, 5] == kw["x0"][5])
+        assert np.all(filt.std[:, 5] == 0.0) and np.all(sm.std[:, 5] == 0.0)
+        assert sm.smoother_fallbacks == 0
+    if name == "blackout_60s":
+        assert np.all(filt.dof[1000:7000] == 0)
+        assert filt.std[6999, 0] > 5 * filt.std[999, 0]
+        # after the blackout the filter recovers
+        assert np.abs(filt.x[-1, :2] - XS[-1, :2]).max() < 3.0
+        assert sm.std[4000, 0] < filt.std[4000, 0]
+    if name == "spike_10_sigma":
+        ref = run_filter(st_fx, st_hx, **base_kwargs())
+        assert filt.rejected[0] == ref.rejected[0] + 1
+        assert filt.rejected[3] == ref.rejected[3] + 1
+        assert filt.dof[4000] == ref.dof[4000] - 2
+    if name == "model_failure":
+        assert filt.skipped_predictions == 10
+    if name == "nonfinite_prediction":
+        assert filt.nonfinite_predictions == 100
+        assert np.all(filt.dof[3000:3100] <= 4)
+    if name == "huge_P0":
+        # the filter still converges onto the truth
+        assert np.abs(filt.x[-1, :2] - XS[-1, :2]).max() < 3.0
+
+
+def test_normal_run_tracks_truth():
+    kw = base_kwargs()
+    sm = run_smoother(st_fx, st_hx, **kw)
+    err_f = np.abs(sm.x_filter[2000:, 4] - XS[2000:, 4]).mean()
+    err_s = np.abs(sm.x[2000:, 4] - XS[2000:, 4]).mean()
+    assert err_s < err_f < 1.0
+    assert 0.5 < sm.nis.sum() / sm.dof.sum() < 2.0
