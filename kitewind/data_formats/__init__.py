@@ -19,6 +19,7 @@ from .lidar import (
 from .mcap_log import read_mcap, write_mcap
 from .systems import System, list_presets, load_system
 from .timeline import Timeline, build_timeline
+from .windcube import read_windcube_rtd, read_windcube_sta, write_windcube_sta
 
 __all__ = ["FlightLog", "Site", "System", "list_presets", "load_system"]
 __all__ += [
@@ -31,6 +32,9 @@ __all__ += [
     "read_lidar_csv",
     "resample_profile",
     "write_lidar_csv",
+    "read_windcube_rtd",
+    "read_windcube_sta",
+    "write_windcube_sta",
 ]
 __all__ += [
     "FORMATS", "Timeline", "build_timeline", "detect_format", "example_log_path",

@@ -340,3 +340,92 @@ def read_windcube_rtd(
         height_offset=height_offset,
         averaging_period=None,
     )
+
+
+#: Columns written per height by :func:`write_windcube_sta` (canonical variable, file name).
+WRITE_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("wind_speed", "Wind Speed (m/s)"),
+    ("wind_speed_dispersion", "Wind Speed Dispersion (m/s)"),
+    ("wind_speed_min", "Wind Speed min (m/s)"),
+    ("wind_speed_max", "Wind Speed max (m/s)"),
+    ("wind_direction", "Wind Direction (°)"),
+    ("vertical_wind", "Z-wind (m/s)"),
+    ("vertical_wind_dispersion", "Z-wind Dispersion (m/s)"),
+    ("cnr", "CNR (dB)"),
+    ("availability", "Data Availability (%)"),
+)
+
+
+def write_windcube_sta(
+    profile: LidarProfile,
+    path_or_buffer: PathLike | IO[bytes],
+    *,
+    serial: str | None = None,
+    location: str | None = None,
+) -> None:
+    """Write a profile as a WINDCUBE v2.1-style ``.sta`` file (for simulated campaigns).
+
+    The header gives ``Altitudes AGL (m)``, ``Installation offset AGL (m)=0`` and
+    ``timezone=UTC+0``; stamps are interval ENDS as ``YYYY/MM/DD HH:MM``; directions in degrees;
+    missing values ``NaN``; each height block ends with an empty column, as in real files.
+    Variables the profile lacks are written as ``NaN``.
+
+    Parameters
+    ----------
+    profile : LidarProfile
+        Profile to write (intervals of whole minutes).
+    path_or_buffer : path or binary file
+        Destination; ISO-8859-1 encoded.
+    serial, location : str, optional
+        ``ID System`` and ``Location`` header values (default from the profile's metadata).
+    """
+    heights = profile.heights
+    header_lines = [
+        "Version=kitewind",
+        f"ID System={serial or profile.serial or 'KITEWIND-SIM'}",
+        "ID Client=",
+        f"Location={location or profile.site or ''}",
+        "GPS Location=",
+        "Comments=written by kitewind",
+        "timezone=UTC+0",
+        "********************",
+        "Windcube Parameters (internal use only)",
+        "********************",
+        "Installation offset AGL (m)=0",
+        "Altitudes AGL (m)=\t" + "\t".join(f"{h:g}" for h in heights),
+        "********************",
+    ]
+    columns = ["Timestamp (end of interval)", "Int Temp (°C)", "Ext Temp (°C)", "Pressure (hPa)"]
+    for h in heights:
+        columns += [f"{h:g}m {name}" for _, name in WRITE_COLUMNS] + [""]
+    lines = [f"{HEADER_KEY}{len(header_lines)}", *header_lines, "\t".join(columns)]
+    ends = profile.interval_end.tz_convert("UTC")
+    met = profile.met
+
+    def met_value(name: str, i: int, scale: float, offset: float) -> str:
+        if name in met.columns and np.isfinite(met[name].iloc[i]):
+            return f"{(met[name].iloc[i] - offset) / scale:.2f}"
+        return "999.00"
+
+    for i, end in enumerate(ends):
+        fields = [
+            end.strftime("%Y/%m/%d %H:%M"),
+            met_value("internal_temperature", i, 1.0, 273.15),
+            met_value("temperature", i, 1.0, 273.15),
+            met_value("pressure", i, 100.0, 0.0),
+        ]
+        for h in heights:
+            for variable, _ in WRITE_COLUMNS:
+                value = (
+                    profile.data[(variable, h)].iloc[i] if (variable, h) in profile.data else np.nan
+                )
+                if variable == "wind_direction" and np.isfinite(value):
+                    value = np.mod(np.rad2deg(value), 360.0)
+                fields.append("NaN" if not np.isfinite(value) else f"{value:.2f}")
+            fields.append("")
+        lines.append("\t".join(fields))
+    data = ("\n".join(lines) + "\n").encode(ENCODING, errors="replace")
+    if hasattr(path_or_buffer, "write"):
+        path_or_buffer.write(data)  # type: ignore[union-attr]
+    else:
+        Path(path_or_buffer).write_bytes(data)

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from kitewind.data_formats.lidar import describe_lidar, read_lidar, resample_profile
-from kitewind.data_formats.windcube import read_windcube_rtd, read_windcube_sta
+from kitewind.data_formats.windcube import read_windcube_rtd, read_windcube_sta, write_windcube_sta
 from kitewind.exceptions import FormatError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -136,3 +136,24 @@ def test_malformed_files_raise_format_error() -> None:
     bad_stamp = text.replace("Location=x", "Altitudes (m)=\t40") + "01.01.2024 00:10\t5.0\n"
     with pytest.raises(FormatError, match="time stamps"):
         read_windcube_sta(io.StringIO(bad_stamp))
+
+
+def test_write_windcube_sta_round_trip(tmp_path: Path) -> None:
+    original = read_windcube_sta(EDGE / "windcube_v2_1min_with_problems.sta")
+    path = tmp_path / "sim.sta"
+    write_windcube_sta(original, path, serial="SIM-1")
+    again = read_lidar(path)
+    assert again.format == "windcube_sta" and again.serial == "SIM-1"
+    assert again.heights == original.heights
+    assert again.averaging_period == original.averaging_period
+    assert (again.interval_end == original.interval_end).all()
+    for variable in ("wind_speed", "wind_direction", "availability", "wind_speed_max"):
+        np.testing.assert_allclose(
+            again.variable(variable).to_numpy(),
+            original.variable(variable).to_numpy(),
+            atol=0.006,
+            equal_nan=True,
+        )
+    # absent sensors are written as 999.00 and masked again on reading
+    assert np.isnan(again.met["temperature"].iloc[0])
+    assert again.met["pressure"].iloc[1] == pytest.approx(999.5 * 100)
