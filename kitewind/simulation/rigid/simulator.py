@@ -1,0 +1,327 @@
+"""The rigid-body simulator loop: compiled physics, Python controller, raw-table output."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pandas as pd
+
+from ...exceptions import EstimationError
+from ..truth import make_raw_table
+from ..wind import WindField
+from .config import RigidKiteConfig
+from .controller import ControllerConfig, PumpingController
+from .dynamics import (
+    D_ACC, D_ALPHA, D_SIZE, D_T0, D_TAU, D_TK, D_VA, P_CMODE, P_DEPOWER, P_DL, P_DR,
+    L_EA, P_KRO, P_LINE, P_LSTRIDE, P_MODE, P_STEER, P_TMAX, P_TMIN, P_VSET, drum_index, energy, integrate, node_index,
+    rotation, state_size,
+)
+
+__all__ = ["RigidSimulator", "SimulationDiverged", "simulate_rigid"]
+
+
+class SimulationDiverged(EstimationError):
+    """The rigid-body simulation left its physical envelope (crash, slack, NaN).
+
+    ``raw`` holds the raw table up to the failure (for diagnosis).
+    """
+
+    raw = None
+
+
+class RigidSimulator:
+    """Step-wise rigid-body simulation of a pumping three-line kite.
+
+    Parameters
+    ----------
+    wind : WindField
+        The wind the kite and every tether node fly in.
+    config : RigidKiteConfig
+        Physical parameters.
+    controller : ControllerConfig
+        Pumping-cycle controller settings.
+    output_rate : float
+        Rate of the controller and of the recorded samples. [Hz]
+    """
+
+    def __init__(self, wind: WindField, *, config: RigidKiteConfig | None = None,
+                 controller: ControllerConfig | None = None, output_rate: float = 100.0,
+                 start_length: float | None = None) -> None:
+        self.wind = wind
+        self.config = config or RigidKiteConfig()
+        self.ccfg = controller or ControllerConfig()
+        self.output_rate = float(output_rate)
+        self.P = self.config.parameter_vector()
+        self.attach = self.config.attachments()
+        self.exits = np.zeros((3, 3))
+        tab = self.config.aero
+        self._aero = (float(tab.alpha[0]), float(tab.alpha[1] - tab.alpha[0]),
+                      float(tab.beta[0]), float(tab.beta[1] - tab.beta[0]),
+                      np.ascontiguousarray(tab.table), np.ascontiguousarray(tab.control),
+                      np.ascontiguousarray(tab.damping))
+        self.wargs = wind.kernel_args()
+        self.diag = np.zeros(D_SIZE)
+        self.t = 0.0
+        self.substeps = max(1, int(round(1.0 / (self.config.time_step * self.output_rate))))
+        self.dt = 1.0 / (self.output_rate * self.substeps)
+        self.y = self._trimmed_start(start_length or self.ccfg.length_min + 10.0)
+        w0 = wind.velocity(0.0, self.y[0:3])
+        self.controller = PumpingController(self.ccfg, w0)
+        self._set_controls()
+        integrate(self.y, self.t, self.dt, 0, self.P, self.attach, self.exits, *self._aero,
+                  self.wargs, self.diag)
+
+    # ------------------------------------------------------------------ set-up
+    def _trimmed_start(self, length: float) -> np.ndarray:
+        """Kite in the middle of the figure-eight, flying crosswind, lines straight."""
+        c = self.ccfg
+        n = self.config.segments
+        y = np.zeros(state_size(n))
+        speed, direction = self.wind.reference(0.0)
+        down = np.array([-math.cos(float(direction) - self.wind.x_axis_azimuth),
+                         math.sin(float(direction) - self.wind.x_axis_azimuth), 0.0])
+        side = np.array([-down[1], down[0], 0.0])
+        theta = c.elevation + math.radians(4.0)
+        rhat = math.cos(theta) * down + math.sin(theta) * np.array([0.0, 0.0, 1.0])
+        e_up = -math.sin(theta) * down + math.cos(theta) * np.array([0.0, 0.0, 1.0])
+        psi = math.radians(110.0)   # toward +phi, slightly down
+        h = math.cos(psi) * e_up + math.sin(psi) * side
+        # body basis -> ground: t_b -> h, y_b -> (-r) x h, d_b -> -r
+        gam = self.config.trim_pitch
+        t_b = np.array([math.cos(gam), 0.0, math.sin(gam)])
+        d_b = np.array([-math.sin(gam), 0.0, math.cos(gam)])
+        y_b = np.array([0.0, 1.0, 0.0])
+        G = np.column_stack([h, np.cross(-rhat, h), -rhat])
+        B = np.column_stack([t_b, y_b, d_b])
+        R = G @ B.T
+        q = _quaternion(R)
+        mean = self.wind.mean_velocity(0.0, length * math.sin(theta))[0]
+        v0 = 2.5 * float(np.hypot(mean[0], mean[1])) + 2.0
+        dist = length + float(np.dot(d_b, self.attach[0]))
+        x = rhat * dist
+        y[0:3] = x
+        y[3:6] = R.T @ (v0 * h)
+        y[6:10] = q
+        for j in range(3):
+            a = x + R @ self.attach[j]
+            va = v0 * h
+            lj = float(np.linalg.norm(a)) * (1.0 - 200.0 / self.P[P_LINE + j * P_LSTRIDE + L_EA])
+            for i in range(1, n):
+                o = node_index(n, j, i)
+                y[o:o + 3] = a * i / n
+                y[o + 3:o + 6] = va * i / n
+            y[drum_index(n, j)] = lj
+        # control-line offsets that match the start geometry
+        self._offset0 = (y[drum_index(n, 1)] - y[drum_index(n, 0)],
+                         y[drum_index(n, 2)] - y[drum_index(n, 0)])
+        return y
+
+    def _set_controls(self) -> None:
+        out = self.controller.out
+        c = self.ccfg
+        P = self.P
+        P[P_STEER] = out.steering
+        P[P_DEPOWER] = out.depower
+        dep = out.depower * c.depower_offset
+        half = 0.5 * out.steering * c.line_difference
+        P[P_DL] = self._offset0[0] + dep + half
+        P[P_DR] = self._offset0[1] + dep - half
+        P[P_MODE] = out.winch_mode
+        P[P_VSET] = out.speed_set
+        P[P_KRO] = c.reel_out_gain
+        P[P_TMIN], P[P_TMAX] = c.reel_out_force
+        P[P_CMODE] = 0
+
+    # ------------------------------------------------------------------ stepping
+    @property
+    def n(self) -> int:
+        return self.config.segments
+
+    def rotation(self) -> np.ndarray:
+        """Body-to-ground rotation of the kite. [-]"""
+        return rotation(self.y[6:10])
+
+    def line_positions(self) -> np.ndarray:
+        """Node positions of the three lines, shape ``(3, n + 1, 3)`` (ground to kite). [m]"""
+        n = self.n
+        R = self.rotation()
+        out = np.zeros((3, n + 1, 3))
+        for j in range(3):
+            out[j, 0] = self.exits[j]
+            for i in range(1, n):
+                o = node_index(n, j, i)
+                out[j, i] = self.y[o:o + 3]
+            out[j, n] = self.y[0:3] + R @ self.attach[j]
+        return out
+
+    def energy(self) -> float:
+        """Mechanical energy of the current state. [J]"""
+        return float(energy(self.y, self.P, self.attach, self.exits))
+
+    def advance(self, steps: int = 1) -> None:
+        """Integrate ``steps`` output intervals without running the controller."""
+        self.t = integrate(self.y, self.t, self.dt, steps * self.substeps, self.P, self.attach,
+                           self.exits, *self._aero, self.wargs, self.diag)
+
+    def step(self) -> None:
+        """Run the controller once and integrate one output interval."""
+        n = self.n
+        R = self.rotation()
+        wind = self.wind.velocity(self.t, self.y[0:3])
+        d0 = drum_index(n, 0)
+        self.controller.update(1.0 / self.output_rate, position=self.y[0:3], heading=R[:, 0],
+                               wind=wind, length=self.y[d0], reel_speed=self.y[d0 + 1],
+                               tension=float(self.diag[D_T0:D_T0 + 3].sum()))
+        self._set_controls()
+        self.advance(1)
+
+
+def _quaternion(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (scalar first) of a rotation matrix."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2]) * 2
+        q = [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2]) * 2
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
+    q = np.array(q)
+    return q / np.linalg.norm(q)
+
+
+def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig | None = None,
+                   controller: ControllerConfig | None = None, start: str | pd.Timestamp =
+                   "2024-01-01T12:00:00Z", output_rate: float = 100.0,
+                   anemometer_height: float = 10.0,
+                   progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
+    """Fly the rigid-body kite for ``duration`` seconds and return the raw simulation table.
+
+    Parameters
+    ----------
+    wind : WindField
+        Wind field (mean, shear, turbulence, steps) evaluated at the kite and every node.
+    duration : float
+        Simulated time. [s]
+    config : RigidKiteConfig, optional
+        Physical parameters (default: EK30-like).
+    controller : ControllerConfig, optional
+        Pumping-cycle controller settings.
+    start : str or Timestamp
+        UTC time of ``t = 0``.
+    output_rate : float
+        Rate of the raw table (and of the controller). [Hz]
+    anemometer_height : float
+        Height of the simulated ground anemometer. [m]
+    progress : callable, optional
+        ``progress(done, total)`` called about a hundred times.
+
+    Returns
+    -------
+    DataFrame
+        Raw table (:mod:`kitewind.simulation.truth`) with, in addition, ``depower_input``,
+        ``wind_z``, ``ground_wind_speed``, ``ground_wind_direction``, per-line ground
+        tensions ``tether_force_{main,left,right}``, ``kite_tether_force`` (sum at the
+        kite), ``angle_of_attack``, ``sideslip`` [rad] and ``mechanical_power`` [W]
+        (sum over the drums of tension times reel-out speed).
+
+    Raises
+    ------
+    SimulationDiverged
+        If the kite touches the ground, a line goes slack for more than 0.5 s, or the state
+        becomes non-finite.
+    """
+    sim = RigidSimulator(wind, config=config, controller=controller, output_rate=output_rate)
+    n = sim.n
+    steps = int(round(duration * output_rate))
+    rec = np.empty((steps + 1, 24))
+    phases: list[str] = []
+    d0 = drum_index(n, 0)
+    every = max(1, steps // 100)
+    slack_time = 0.0
+    failure = None
+    for k in range(steps + 1):
+        y = sim.y
+        R = sim.rotation()
+        first = y[node_index(n, 0, 1):node_index(n, 0, 1) + 3]
+        t0 = sim.diag[D_T0:D_T0 + 3]
+        vg = R @ y[3:6]
+        power = 0.0
+        for j in range(3):
+            power += t0[j] * y[drum_index(n, j) + 1]
+        rec[k, 0:3] = y[0:3]
+        rec[k, 3:6] = vg
+        rec[k, 6:9] = sim.diag[D_ACC:D_ACC + 3]
+        rec[k, 9] = y[d0]
+        rec[k, 10] = y[d0 + 1]
+        rec[k, 11] = t0.sum()
+        rec[k, 12] = math.atan2(first[2], math.hypot(first[0], first[1]))
+        rec[k, 13] = math.atan2(first[1], first[0])
+        rec[k, 14] = sim.diag[D_VA]
+        rec[k, 15] = sim.diag[D_TAU]
+        rec[k, 16] = sim.controller.out.steering
+        rec[k, 17] = sim.controller.out.depower
+        rec[k, 18:21] = t0
+        rec[k, 21] = sim.diag[D_TK:D_TK + 3].sum()
+        rec[k, 22] = sim.diag[D_ALPHA]
+        rec[k, 23] = power
+        phases.append(sim.controller.out.phase)
+        if not np.all(np.isfinite(y)):
+            failure = f"rigid simulation became non-finite at t = {sim.t:.2f} s"
+        elif y[2] < 2.0:
+            failure = f"kite touched the ground at t = {sim.t:.2f} s"
+        slack_time = slack_time + 1.0 / output_rate if t0.min() <= 0.0 else 0.0
+        if slack_time > 0.5:
+            failure = f"a line went slack at t = {sim.t:.2f} s"
+        if failure is not None:
+            rec = rec[:k]
+            phases = phases[:k]
+            steps = k - 1
+            break
+        if k == steps:
+            break
+        sim.step()
+        if progress is not None and (k % every == 0):
+            progress(k, steps)
+    if progress is not None and failure is None:
+        progress(steps, steps)
+    times = np.arange(steps + 1) / output_rate
+    pos = rec[:, 0:3]
+    wk = wind.velocity(times, pos)
+    speed, direction = wind.speed_direction(wk[:, :2])
+    mean = wind.mean_velocity(times, pos[:, 2])
+    mspeed, mdir = wind.speed_direction(mean[:, :2])
+    anem = np.zeros_like(pos)
+    anem[:, 2] = anemometer_height
+    ga = wind.velocity(times, anem)
+    gspeed, gdir = wind.speed_direction(ga[:, :2])
+    cols = {
+        "position_x": rec[:, 0], "position_y": rec[:, 1], "position_z": rec[:, 2],
+        "velocity_x": rec[:, 3], "velocity_y": rec[:, 4], "velocity_z": rec[:, 5],
+        "acceleration_x": rec[:, 6], "acceleration_y": rec[:, 7], "acceleration_z": rec[:, 8],
+        "tether_length": rec[:, 9], "tether_reelout_speed": rec[:, 10],
+        "tether_force": rec[:, 11], "tether_elevation": rec[:, 12],
+        "tether_azimuth": rec[:, 13], "airspeed": rec[:, 14], "winch_torque": rec[:, 15],
+        "steering_input": rec[:, 16],
+        "wind_x": wk[:, 0], "wind_y": wk[:, 1], "wind_speed": speed,
+        "wind_direction": direction, "wind_speed_mean": mspeed, "wind_direction_mean": mdir,
+        "phase": np.array(phases, dtype=object),
+        "wind_z": wk[:, 2], "depower_input": rec[:, 17],
+        "ground_wind_speed": gspeed, "ground_wind_direction": gdir,
+        "tether_force_main": rec[:, 18], "tether_force_left": rec[:, 19],
+        "tether_force_right": rec[:, 20], "kite_tether_force": rec[:, 21],
+        "angle_of_attack": rec[:, 22], "mechanical_power": rec[:, 23],
+    }
+    raw = make_raw_table(times, cols, start=start)
+    if failure is not None:
+        exc = SimulationDiverged(failure)
+        exc.raw = raw
+        raise exc
+    return raw
