@@ -90,10 +90,17 @@ def read_lidar_in_log(
     text, source = read_text(path_or_buffer, encoding="utf-8")
     source = source or "<flight-log CSV>"
     first = text.lstrip("\ufeff").split("\n", 1)[0]
+    names = [n.strip() for n in re.split(_separator(first), first.strip())]
+    wanted = {
+        n
+        for n in names
+        if n in TIME_COLUMNS or n in ("date", "time_of_day") or HEIGHT_COLUMN.match(n)
+    }
     frame = pd.read_csv(
         io.StringIO(text),
         sep=_separator(first),
         engine="python" if _separator(first) == r"\s+" else "c",
+        usecols=lambda name: str(name).strip() in wanted,
     )
     frame.columns = [str(c).strip() for c in frame.columns]
     lidar_cols = [

@@ -112,7 +112,10 @@ def read_zephir_csv(
     time_col = next((c for c in frame.columns if c in TIME_COLUMNS), frame.columns[0])
     raw = frame[time_col].str.strip()
     try:
-        naive = pd.DatetimeIndex(pd.to_datetime(raw, dayfirst=True, format="mixed"))
+        if raw.str.match(r"^\d{4}-\d{2}-\d{2}").all():  # ISO: never day-first
+            naive = pd.DatetimeIndex(pd.to_datetime(raw, format="ISO8601"))
+        else:
+            naive = pd.DatetimeIndex(pd.to_datetime(raw, dayfirst=True, format="mixed"))
     except (ValueError, TypeError) as exc:
         raise FormatError(
             f"{source}: column {time_col!r}: unreadable time stamps ({exc})"

@@ -50,3 +50,12 @@ def test_zephir_without_height_columns_raises(tmp_path: Path) -> None:
     path.write_text("Time and Date;Reference\n01/03/2024 11:00:00;1\n")
     with pytest.raises(FormatError, match="Horizontal Wind Speed"):
         read_zephir_csv(path)
+
+
+def test_zephir_iso_stamps_are_not_read_day_first(tmp_path: Path) -> None:
+    text = (EDGE / "zephir_start_labelled.csv").read_text(encoding="latin-1")
+    text = text.replace("01/03/2024 11:", "2024-03-01 11:")
+    path = tmp_path / "iso.csv"
+    path.write_text(text, encoding="latin-1")
+    p = read_zephir_csv(path)
+    assert p.interval_start[0] == pd.Timestamp("2024-03-01 10:00", tz="UTC")  # not 3 January
