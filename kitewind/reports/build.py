@@ -153,6 +153,7 @@ def kpi_document(
                 "averaging_period_s": comparison.profile.averaging_period.total_seconds(),
             },
             "settings": comparison.settings.to_dict(),
+            "air_density_source": comparison.air_density_source,
             "criteria": CRITERIA,
             "windows": {"total": len(w), "valid": int(w["valid"].sum()) if len(w) else 0},
             "kpis": _records(comparison.kpis),

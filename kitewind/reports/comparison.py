@@ -22,6 +22,7 @@ from true north), like the estimator's results table.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -34,6 +35,7 @@ from ..exceptions import FormatError, MissingColumnError
 
 KAPPA = 0.4  # von Kármán constant used by the log law
 STANDARD_AIR_DENSITY = 1.225  # [kg/m^3], ISA sea level
+GAS_CONSTANT_DRY_AIR = 287.05  # [J/(kg K)]
 
 #: RP18 / OWA acceptance criteria. Ranges are (low, high) inclusive, scalars are bounds.
 CRITERIA: dict[str, dict[str, Any]] = {
@@ -65,8 +67,9 @@ class ComparisonSettings:
         Pairs with a lidar speed at or below this are left out of the KPIs. [m/s]
     lidar_min_availability : float
         Lidar values with a lower data availability are ignored. [%]
-    air_density : float
-        Used for the wind power density. [kg/m^3]
+    air_density : float or None
+        Used for the wind power density; ``None``: from the lidar's temperature and pressure
+        over the valid windows (``ρ = p / (R T)``, dry air), else 1.225. [kg/m^3]
     min_pairs : int
         Fewer pairs than this give grade ``"n/a"``.
     """
@@ -77,7 +80,7 @@ class ComparisonSettings:
     band_min_duration: float = 60.0
     min_speed: float = 2.0
     lidar_min_availability: float = 80.0
-    air_density: float = STANDARD_AIR_DENSITY
+    air_density: float | None = None
     min_pairs: int = 3
 
     def to_dict(self) -> dict[str, Any]:
@@ -103,6 +106,9 @@ class Comparison:
     profile : LidarProfile
         The (aggregated) lidar profile compared with.
     settings : ComparisonSettings
+        With ``air_density`` resolved to the value used.
+    air_density_source : str
+        ``"given"``, ``"lidar"`` (temperature and pressure) or ``"standard"`` (1.225).
     """
 
     windows: pd.DataFrame
@@ -112,6 +118,7 @@ class Comparison:
     power_density: pd.DataFrame
     profile: LidarProfile
     settings: ComparisonSettings = field(default_factory=ComparisonSettings)
+    air_density_source: str = "standard"
 
 
 # ----------------------------------------------------------------------------------------
@@ -858,7 +865,7 @@ def power_density_table(
         ``estimate_mean_speed``, ``lidar_mean_speed`` [m/s].
     """
     settings = settings or ComparisonSettings()
-    rho = settings.air_density
+    rho = settings.air_density if settings.air_density is not None else STANDARD_AIR_DENSITY
     speed, _, _ = _lidar_frames(profile, settings.lidar_min_availability)
     valid_starts = (
         pd.DatetimeIndex(windows.loc[windows["valid"], "interval_start"])
@@ -891,6 +898,23 @@ def power_density_table(
 
 
 # ----------------------------------------------------------------------------------------
+
+
+def _air_density(
+    profile: LidarProfile, windows: pd.DataFrame, given: float | None
+) -> tuple[float, str]:
+    """Air density to use and where it came from."""
+    if given is not None:
+        return float(given), "given"
+    met = profile.met
+    if {"temperature", "pressure"} <= set(met.columns) and len(windows):
+        starts = pd.DatetimeIndex(windows.loc[windows["valid"], "interval_start"])
+        sel = met.loc[met.index.isin(starts)]
+        rho = (sel["pressure"] / (GAS_CONSTANT_DRY_AIR * sel["temperature"])).dropna()
+        rho = rho[(rho > 0.5) & (rho < 1.6)]  # plausible near the ground
+        if len(rho):
+            return float(rho.mean()), "lidar"
+    return STANDARD_AIR_DENSITY, "standard"
 
 
 def compare(
@@ -928,6 +952,8 @@ def compare(
             f"lidar intervals of {profile.averaging_period} are longer than the {period} windows"
         )
     windows = ten_minute_windows(estimate, profile, settings=settings)
+    rho, rho_source = _air_density(profile, windows, settings.air_density)
+    settings = dataclasses.replace(settings, air_density=rho)
     per_height = match_per_height(estimate, profile, settings=settings)
     kpis = kpi_table(windows, per_height, settings=settings)
     shear = shear_table(per_height, windows, profile, settings=settings)
@@ -940,4 +966,5 @@ def compare(
         power_density=pd_table,
         profile=profile,
         settings=settings,
+        air_density_source=rho_source,
     )

@@ -402,7 +402,15 @@ def build_content(
         lidar_rows=lidar_rows,
         inputs=list(inputs),
         criteria={k: _criterion(k) for k in CRITERIA},
-        settings=settings.to_dict(),
+        settings={
+            **settings.to_dict(),
+            "air_density": f"{settings.air_density:.3f}",
+            "air_density_source": {
+                "given": "given",
+                "lidar": "from the lidar's temperature and pressure",
+                "standard": "standard atmosphere, no lidar temperature and pressure",
+            }[comparison.air_density_source],
+        },
         kpi_blocks=kpi_blocks,
         shear_rows=shear_rows,
         power_rows=power_rows,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -223,3 +225,19 @@ def test_vector_mean_rotates_with_the_data(directions: list[float], rotation: fl
         )
         if spread > 1e-3:
             assert abs(float(wrap_degrees(rotated - base - rotation))) < 1e-4
+
+
+def test_air_density_from_lidar_met_or_standard(profile, estimate) -> None:  # noqa: ANN001
+    assert compare(estimate, profile).air_density_source == "standard"
+    assert compare(estimate, profile).settings.air_density == pytest.approx(1.225)
+    met = pd.DataFrame({"temperature": 283.15, "pressure": 100000.0}, index=profile.data.index)
+    with_met = dataclasses.replace(profile, met=met)
+    c = compare(estimate, with_met)
+    assert c.air_density_source == "lidar"
+    assert c.settings.air_density == pytest.approx(100000.0 / (287.05 * 283.15))
+    u = with_met.variable("wind_speed")[40.0]
+    assert c.power_density.set_index("height").loc[40.0, "lidar_flight"] == pytest.approx(
+        0.5 * c.settings.air_density * np.mean(u**3)
+    )
+    given = compare(estimate, with_met, settings=ComparisonSettings(air_density=1.1))
+    assert given.air_density_source == "given" and given.settings.air_density == 1.1
