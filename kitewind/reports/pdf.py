@@ -234,7 +234,8 @@ def _kpi_pages(pdf: PdfPages, content: ReportContent, page: int) -> int:
         va="top",
     )
     y -= 0.028
-    y = _text_block(ax, MARGIN, y, [f"ρ {content.settings['air_density_source']}."], size=8) - 0.008
+    source = content.settings["air_density_source"]
+    y = _text_block(ax, MARGIN, y, [f"Air density: {source}."], size=8) - 0.008
     pd_header = [
         "height [m]",
         "windows",
