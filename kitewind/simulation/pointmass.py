@@ -24,7 +24,8 @@ mean wind at the kite's height) and course angle ``chi = atan2(v . e_azimuth, v 
 (0: flying up, positive toward increasing azimuth; positive steering increases ``chi``), the
 kite flies toward a target point at ``(phi_c + s * half_width, elevation)`` with side
 ``s = +-1``. When ``s * phi_rel`` exceeds ``switch_fraction * half_width`` the side flips and
-the kite makes an up-turn at full roll (``chi`` turns through 0) until the course error is
+the kite makes an up-turn at full roll (``chi`` turns through 0; a down-turn through
+``pi`` with ``down_loops=True``) until the course error is
 below 60 deg; otherwise the roll is ``psi = psi_max * clip(course_gain * (chi_des - chi), -1,
 1)``. ``psi_max`` gives the turn radius ``turn_radius`` (for a point mass
 ``R = m / (1/2 rho A c_L sin psi)``, independent of speed) plus the roll that carries the
@@ -133,6 +134,9 @@ class PointMassController:
         Time constant of the reel-speed tracking. [s]
     max_reel_acceleration : float
         Limit of the reel acceleration. [m/s^2]
+    down_loops : bool
+        Turn downward at the sides (heavy kites keep their speed through the turn) instead of
+        upward.
     """
 
     pumping: bool = True
@@ -153,6 +157,7 @@ class PointMassController:
     transition_timeout: float = 12.0
     reel_time_constant: float = 1.0
     max_reel_acceleration: float = 2.0
+    down_loops: bool = False
 
     def __post_init__(self) -> None:
         if not 0 < self.min_length <= self.max_length:
@@ -162,6 +167,22 @@ class PointMassController:
         if self.turn_radius <= 0 or self.reel_time_constant <= 0:
             raise ConfigurationError("turn_radius and reel_time_constant must be > 0")
 
+    @classmethod
+    def for_system(cls, system: System, **overrides: Any) -> PointMassController:
+        """Defaults suited to a system: heavy kites (over 1 kg/m^2) fly down-loops.
+
+        A kite with a wing loading ``kite_mass / kite_area`` above 1 kg/m^2 (the Kitepower
+        V3 preset: 1.8 kg/m^2) loses too much speed in up-turns and too much lift when
+        depowered, so it gets ``down_loops=True``, ``depower_lift_factor=0.6`` and a 30 deg
+        figure-eight elevation. ``overrides`` are applied last.
+        """
+        settings: dict[str, Any] = {}
+        if system.kite_mass / system.kite_area > 1.0:
+            settings.update(down_loops=True, depower_lift_factor=0.6,
+                            elevation=math.radians(30.0))
+        settings.update(overrides)
+        return cls(**settings)
+
     def _vector(self) -> np.ndarray:
         return np.array([
             float(self.pumping), self.min_length, self.max_length, self.elevation,
@@ -169,13 +190,13 @@ class PointMassController:
             self.minimum_elevation, self.reelout_factor, self.reelin_speed,
             self.reelin_elevation, self.depower_lift_factor, self.depower_drag_factor,
             self.depower_time, self.transition_timeout, self.reel_time_constant,
-            self.max_reel_acceleration,
+            self.max_reel_acceleration, float(self.down_loops),
         ])
 
 
 # controller parameter indices
 _C_PUMP, _C_LMIN, _C_LMAX, _C_EL, _C_HW, _C_SW, _C_RTURN, _C_GAIN, _C_ELMIN, _C_FRO, \
-    _C_VRI, _C_ELRI, _C_DPL, _C_DPD, _C_TDP, _C_TTO, _C_TAU, _C_AMAX = range(18)
+    _C_VRI, _C_ELRI, _C_DPL, _C_DPD, _C_TDP, _C_TTO, _C_TAU, _C_AMAX, _C_DOWN = range(19)
 # loop state indices: x(3) v(3) L Ldot side turning phase phase_time power(0..1) t
 _S_L, _S_LD, _S_SIDE, _S_TURN, _S_PHASE, _S_PT, _S_POW, _S_T = range(6, 14)
 _NS = 14
@@ -314,7 +335,7 @@ def _control(s, cp, p, cl0, cd0, cu, dt, wmx, wmy):
             s[_S_TURN] = 0.0
             psi = psi_max * min(1.0, max(-1.0, cp[_C_GAIN] * err))
         else:
-            psi = s[_S_SIDE] * psi_max
+            psi = s[_S_SIDE] * psi_max if cp[_C_DOWN] < 0.5 else -s[_S_SIDE] * psi_max
     else:
         psi = psi_max * min(1.0, max(-1.0, cp[_C_GAIN] * err))
     steer = psi / cu if cu != 0.0 else 0.0
@@ -481,7 +502,7 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
     progress : callable, optional
         ``progress(done, total)`` in steps, called once per simulated minute.
     controller : PointMassController, optional
-        Steering and winch law; default :class:`PointMassController()`.
+        Steering and winch law; default ``PointMassController.for_system(system)``.
     output_rate : float
         Rate of the raw table; ``1 / dt_sim`` must be a multiple of it. [Hz]
     start : Timestamp or str
@@ -524,7 +545,7 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
     if every < 1 or not math.isclose(every * dt_sim * output_rate, 1.0, rel_tol=1e-9):
         raise ConfigurationError(
             f"output_rate {output_rate} Hz must divide the simulation rate {1 / dt_sim} Hz")
-    ctrl = controller or PointMassController()
+    ctrl = controller or PointMassController.for_system(system)
     aero = {"c_L": system.lift_coefficient, "c_D": system.drag_coefficient,
             "c_u": system.roll_gain, **(aerodynamics or {})}
     unknown = set(aero) - {"c_L", "c_D", "c_u"}

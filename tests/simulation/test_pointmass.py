@@ -192,3 +192,14 @@ def test_bad_options_raise():
                            integrator="euler")
     with pytest.raises(ConfigurationError):
         PointMassController(min_length=300.0, max_length=200.0)
+
+
+def test_heavy_kite_preset_flies_pumping_cycles():
+    # Kitepower V3 preset (1.8 kg/m^2): for_system picks down-loops and milder depower
+    system = load_system("kitepower-v3")
+    ctrl = PointMassController.for_system(system)
+    assert ctrl.down_loops and not PointMassController.for_system(SYSTEM).down_loops
+    raw = simulate_pointmass(duration=300.0, wind=_wind(9.0), system=system, site=SITE,
+                             sensor_options={"rates": {"gps": None}}).raw
+    assert raw["position_z"].min() > 30.0 and raw["tether_force"].min() > 0.0
+    assert "reel-in" in set(raw["phase"])
