@@ -11,15 +11,12 @@ import io
 from collections.abc import Callable
 
 import matplotlib
+import matplotlib.pyplot as plt  # style.context only; figures are not pyplot's
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg", force=False)
-
-import matplotlib.pyplot as plt  # noqa: E402  (style.context only; figures are not pyplot's)
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .comparison import Comparison, vector_mean_direction, wrap_degrees  # noqa: E402
+from .comparison import Comparison, vector_mean_direction, wrap_degrees
 
 #: Report style (applied with ``plt.style.context``).
 STYLE: dict[str, object] = {

@@ -13,17 +13,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
+import matplotlib.image as mpimg
+import matplotlib.patches
+import matplotlib.pyplot as plt
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg", force=False)
-
-import matplotlib.image as mpimg  # noqa: E402
-import matplotlib.patches  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .content import ReportContent  # noqa: E402
-from .figures import STYLE  # noqa: E402
+from .content import ReportContent
+from .figures import STYLE
 
 A4 = (8.27, 11.69)
 MARGIN = 0.07
