@@ -67,13 +67,14 @@ def make_frame(time_ns: np.ndarray, columns: dict[str, np.ndarray]) -> pd.DataFr
     index = pd.DatetimeIndex(np.asarray(time_ns, dtype="datetime64[ns]"), name="time").tz_localize(
         "UTC"
     )
-    data = {}
+    data: dict[str, object] = {}
     for name, values in columns.items():
         if values.dtype == object:
-            data[name] = pd.Series(values, index=index, dtype="str")
+            data[name] = pd.array(values, dtype="str")
         else:
-            data[name] = pd.Series(values, index=index)
-    return pd.DataFrame(data, index=index)
+            data[name] = values
+    # copy=False keeps one block per column: no consolidation copy of a day-long log
+    return pd.DataFrame(data, index=index, copy=False)
 
 
 def time_ns(index: pd.DatetimeIndex) -> np.ndarray:

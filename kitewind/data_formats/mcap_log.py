@@ -21,6 +21,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
 import struct
 import warnings
 from collections.abc import Iterator
@@ -43,9 +44,16 @@ FORMAT_VERSION: str = "1"
 #: Topic prefix of kitewind streams.
 TOPIC_PREFIX: str = "/kitewind/"
 #: Default length of the block of samples carried by one message. [s]
-BLOCK_SECONDS: float = 1.0
+BLOCK_SECONDS: float = 5.0
 #: Uncompressed chunk size of the writer. [bytes]
 CHUNK_SIZE: int = 1024 * 1024
+
+try:  # exact and about 4x faster than the standard library at parsing floats
+    import orjson as _orjson
+except ImportError:  # pragma: no cover - optional speed-up
+    _orjson = None
+
+_fast_loads = _orjson.loads if _orjson is not None else json.loads
 
 _UNITS = {v.name: (v.unit, v.description) for vs in STREAMS.values() for v in vs}
 _JSON_TYPES = {"float64": ["number", "null"], "int64": "integer", "str": ["string", "null"]}
@@ -83,16 +91,20 @@ def _schema(stream: str, columns: dict[str, str], *, blocked: bool) -> bytes:
 
 def _json_array(values: np.ndarray, dtype: str) -> str:
     if dtype == "float64":
-        finite = np.isfinite(values)
-        if finite.all():
-            return json.dumps(values.tolist())
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        infinite = np.isinf(values).any()
+        if _orjson is not None and not infinite:  # NaN -> null, shortest round-trip digits
+            return _orjson.dumps(values, option=_orjson.OPT_SERIALIZE_NUMPY).decode()
         items = [None if x != x else x for x in values.tolist()]
-        text = json.dumps(items)
+        text = json.dumps(items, separators=(",", ":"))
         return text.replace("Infinity", "1e999")  # valid JSON number, reads back as inf
     if dtype == "int64":
-        return json.dumps(values.tolist())
+        if _orjson is not None:
+            return _orjson.dumps(np.ascontiguousarray(values, dtype=np.int64),
+                                 option=_orjson.OPT_SERIALIZE_NUMPY).decode()
+        return json.dumps(values.tolist(), separators=(",", ":"))
     return json.dumps([None if (isinstance(x, float) and x != x) or x is None else str(x)
-                       for x in values.tolist()])
+                       for x in values.tolist()], separators=(",", ":"))
 
 
 def _json_scalar(value: Any, dtype: str) -> str:
@@ -225,7 +237,7 @@ def _write(fh: BinaryIO, log: FlightLog, layout: dict[str, dict[str, str]], jobs
     for seq, (log_time, _, stream, a, b) in enumerate(jobs):
         cols = layout[stream]
         if blocked:
-            parts = [f'"time":{json.dumps(times[stream][a:b].tolist())}']
+            parts = [f'"time":{_json_array(times[stream][a:b], "int64")}']
             parts += [f"{json.dumps(c)}:{_json_array(arrays[stream][c][a:b], d)}"
                       for c, d in cols.items()]
         else:
@@ -241,26 +253,89 @@ def _write(fh: BinaryIO, log: FlightLog, layout: dict[str, dict[str, str]], jobs
 # --------------------------------------------------------------------------- reader
 
 
+class _Column:
+    """A growing column stored in large fixed-size blocks.
+
+    Appending thousands of small per-message arrays and concatenating them at the end
+    fragments the heap (the freed small arrays stay resident); large blocks are allocated
+    with ``mmap`` by the C library and returned to the system when freed.
+    """
+
+    BLOCK: int = 1 << 20  # elements per block
+
+    def __init__(self, dtype: Any) -> None:
+        self.dtype = np.dtype(dtype)
+        self.blocks: list[np.ndarray] = []
+        self.objects: list[np.ndarray] = []  # text columns: plain list of arrays
+        self.fill = 0  # elements used in the last block
+        self.size = 0
+
+    def append(self, values: np.ndarray) -> None:
+        if self.dtype == object:
+            self.objects.append(values)
+            self.size += len(values)
+            return
+        pos = 0
+        while pos < len(values):
+            if not self.blocks or self.fill == self.BLOCK:
+                self.blocks.append(np.empty(self.BLOCK, dtype=self.dtype))
+                self.fill = 0
+            take = min(self.BLOCK - self.fill, len(values) - pos)
+            self.blocks[-1][self.fill:self.fill + take] = values[pos:pos + take]
+            self.fill += take
+            pos += take
+        self.size += len(values)
+
+    def finish(self) -> np.ndarray:
+        if self.dtype == object:
+            out = np.concatenate(self.objects) if self.objects else np.empty(0, dtype=object)
+            self.objects = []
+            return out
+        out = np.empty(self.size, dtype=self.dtype)
+        pos = 0
+        while self.blocks:
+            block = self.blocks.pop(0)
+            take = min(len(block), self.size - pos)
+            out[pos:pos + take] = block[:take]
+            pos += take
+        return out
+
+
+_NUMPY_DTYPES = {"float64": np.float64, "int64": np.int64, "str": object}
+
+
 class _Collector:
-    """Accumulates decoded blocks per stream and column."""
+    """Decodes messages per stream into column arrays."""
 
     def __init__(self) -> None:
         self.layout: dict[str, dict[str, str]] = {}
-        self.parts: dict[str, dict[str, list[np.ndarray]]] = {}
+        self.parts: dict[str, dict[str, _Column]] = {}
         self.messages = 0
         self.last_time: int | None = None
 
-    def add(self, stream: str, payload: bytes, *, where: str) -> None:
+    def add(self, stream: str, payload: bytes, *, log_time: int, where: str) -> None:
+        if stream not in self.layout:
+            raise FormatError(f"{where}: stream {stream!r} is not in the file's stream layout")
+        if stream not in self.parts:
+            cols = {"time": "int64", **self.layout[stream]}
+            self.parts[stream] = {c: _Column(_NUMPY_DTYPES.get(d, object))
+                                  for c, d in cols.items()}
+        self._add(stream, payload, where=where)
+        self.messages += 1
+        self.last_time = log_time if self.last_time is None else max(self.last_time, log_time)
+
+    def _add(self, stream: str, payload: bytes, *, where: str) -> None:
         try:
-            msg = json.loads(payload)
-        except (ValueError, RecursionError) as exc:
-            raise FormatError(f"{where}: message is not JSON: {exc}") from None
+            msg = _fast_loads(payload)
+        except ValueError:  # orjson is strict (1e999 infinities): the standard parser decides
+            try:
+                msg = json.loads(payload)
+            except (ValueError, RecursionError) as exc:
+                raise FormatError(f"{where}: message is not JSON: {exc}") from None
         if not isinstance(msg, dict) or "time" not in msg:
             raise FormatError(f"{where}: message must be a JSON object with a 'time' field")
-        layout = self.layout.get(stream)
-        if layout is None:
-            raise FormatError(f"{where}: stream {stream!r} is not in the file's stream layout")
-        parts = self.parts.setdefault(stream, {c: [] for c in ["time", *layout]})
+        layout = self.layout[stream]
+        parts = self.parts[stream]
         t = msg["time"]
         scalar = not isinstance(t, list)
         t_list = [t] if scalar else t
@@ -294,9 +369,6 @@ class _Collector:
             new[column] = arr
         for column, arr in new.items():
             parts[column].append(arr)
-        self.messages += 1
-        if n:
-            self.last_time = int(t_arr[-1])
 
     def frames(self, layout: dict[str, dict[str, str]]) -> dict[str, pd.DataFrame]:
         out = {}
@@ -307,43 +379,99 @@ class _Collector:
                 empty = {c: coerce([], d, where=stream) for c, d in cols.items()}
                 out[stream] = make_frame(np.empty(0, np.int64), empty)
                 continue
-            t = np.concatenate(parts.pop("time"))
+            t = parts.pop("time").finish()
             columns = {}
             for c in cols:
-                chunks = parts.pop(c, None)
-                columns[c] = np.concatenate(chunks) if chunks else coerce([], cols[c], where=c)
+                column = parts.pop(c, None)
+                columns[c] = column.finish() if column is not None else coerce([], cols[c],
+                                                                               where=c)
+                if len(columns[c]) != len(t):
+                    raise FormatError(f"{stream}: column {c!r} and 'time' differ in length")
             out[stream] = make_frame(t, columns)
         return out
 
 
-def _records(data: bytes, *, where: str) -> Iterator[tuple[int, int, Any]]:
+def _records(fh: BinaryIO, *, size: int) -> Iterator[tuple[int, int, Any]]:
     """Yield ``(offset, end, record)`` of the top-level records; raise on corruption."""
     from mcap.stream_reader import StreamReader
 
-    buf = io.BytesIO(data)
-    reader = StreamReader(buf, emit_chunks=True, validate_crcs=True,
-                          record_size_limit=len(data))
-    offset = buf.tell()
+    fh.seek(0)
+    reader = StreamReader(fh, emit_chunks=True, validate_crcs=False,  # chunk CRCs: ours
+                          record_size_limit=size)
+    offset = fh.tell()
     for record in reader.records:
-        yield offset, buf.tell(), record
-        offset = buf.tell()
+        yield offset, fh.tell(), record
+        offset = fh.tell()
+
+
+_MESSAGE_HEADER = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE = 0x03, 0x04, 0x05
+
+
+class _RawMessage:
+    """A message record from a chunk, without copying more than its payload."""
+
+    __slots__ = ("channel_id", "log_time", "data")
+
+    def __init__(self, channel_id: int, log_time: int, data: bytes) -> None:
+        self.channel_id, self.log_time, self.data = channel_id, log_time, data
 
 
 def _chunk_records(chunk: Any) -> list:
-    from mcap.stream_reader import breakup_chunk
+    """Decompress a chunk, check its CRC and split it into records (fast path for messages)."""
+    import zlib
 
-    return breakup_chunk(chunk, validate_crc=True)
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Channel, Schema
+
+    if chunk.compression == "zstd":
+        import zstandard
+
+        buf = zstandard.ZstdDecompressor().decompress(chunk.data,
+                                                       max_output_size=chunk.uncompressed_size)
+    elif chunk.compression == "lz4":
+        import lz4.frame
+
+        buf = lz4.frame.decompress(chunk.data)
+    elif chunk.compression == "":
+        buf = bytes(chunk.data)
+    else:
+        raise FormatError(f"unsupported chunk compression {chunk.compression!r}")
+    if len(buf) != chunk.uncompressed_size:
+        raise FormatError("chunk size does not match its header")
+    if chunk.uncompressed_crc != 0 and zlib.crc32(buf) != chunk.uncompressed_crc:
+        raise FormatError("chunk CRC mismatch")
+    records: list = []
+    pos, n = 0, len(buf)
+    unpack_len = struct.Struct("<BQ").unpack_from
+    unpack_msg = _MESSAGE_HEADER.unpack_from
+    while pos < n:
+        opcode, length = unpack_len(buf, pos)
+        body, end = pos + 9, pos + 9 + length
+        if end > n:
+            raise FormatError("record runs past the end of its chunk")
+        if opcode == _OP_MESSAGE:
+            if length < _MESSAGE_HEADER.size:
+                raise FormatError("message record too short")
+            channel_id, _, log_time, _ = unpack_msg(buf, body)
+            records.append(_RawMessage(channel_id, log_time, buf[body + _MESSAGE_HEADER.size:end]))
+        elif opcode in (_OP_SCHEMA, _OP_CHANNEL):
+            stream = ReadDataStream(io.BytesIO(buf[body:end]))
+            records.append((Schema if opcode == _OP_SCHEMA else Channel).read(stream))
+        pos = end
+    return records
 
 
-def _lost_chunk_span(data: bytes, offset: int) -> tuple[int, int] | None:
+def _lost_chunk_span(fh: BinaryIO, offset: int) -> tuple[int, int] | None:
     """Message time span in the header of a cut-off chunk record at ``offset``, if readable."""
     try:
-        opcode = data[offset]
-        if opcode != 0x06:  # Chunk
+        fh.seek(offset)
+        head = fh.read(25)
+        if len(head) < 25 or head[0] != 0x06:  # Chunk
             return None
-        start, end = struct.unpack_from("<QQ", data, offset + 9)
+        start, end = struct.unpack_from("<QQ", head, 9)
         return start, end
-    except (IndexError, struct.error):
+    except (OSError, ValueError, struct.error):
         return None
 
 
@@ -390,18 +518,22 @@ def read_mcap(path: str | Path | BinaryIO) -> FlightLog:
         data could be read.
     """
     if hasattr(path, "read"):
-        return _parse_mcap(path.read(), source=getattr(path, "name", "<stream>"))
+        return _parse_mcap(io.BytesIO(path.read()), source=getattr(path, "name", "<stream>"))
     path = Path(path)
-    data = path.read_bytes()
-    return _parse_mcap(data, source=str(path))
+    with open(path, "rb") as fh:  # read sequentially: never the whole file in memory
+        return _parse_mcap(fh, source=str(path))
 
 
-def _parse_mcap(data: bytes, *, source: str) -> FlightLog:
+def _parse_mcap(data: bytes | BinaryIO, *, source: str) -> FlightLog:
     from mcap.records import Channel, Chunk, DataEnd, Message, Metadata, Schema
 
-    if not data:
+    fh = io.BytesIO(data) if isinstance(data, bytes | bytearray) else data
+    fh.seek(0, os.SEEK_END)
+    size = fh.tell()
+    fh.seek(0)
+    if not size:
         raise FormatError(f"{source}: file is empty (0 bytes)")
-    if not data.startswith(MAGIC):
+    if fh.read(len(MAGIC)) != MAGIC:
         raise FormatError(f"{source}: not an MCAP file (missing magic bytes {MAGIC!r})")
     meta: dict[str, dict[str, str]] = {}
     schemas: dict[int, Any] = {}
@@ -416,17 +548,18 @@ def _parse_mcap(data: bytes, *, source: str) -> FlightLog:
             schemas[record.id] = record
         elif isinstance(record, Channel):
             channels[record.id] = record
-        elif isinstance(record, Message):
+        elif isinstance(record, _RawMessage | Message):
             channel = channels.get(record.channel_id)
             if channel is None:
                 raise FormatError(f"{where}: message on unknown channel {record.channel_id}")
             if not channel.topic.startswith(TOPIC_PREFIX):
                 return
             stream = channel.topic[len(TOPIC_PREFIX):]
-            collector.add(stream, record.data, where=f"{where}, topic {channel.topic}")
+            collector.add(stream, record.data, log_time=record.log_time,
+                          where=f"{where}, topic {channel.topic}")
 
     try:
-        for offset, end, record in _records(data, where=source):
+        for offset, end, record in _records(fh, size=size):
             where = f"{source}: record at byte {offset}"
             if isinstance(record, Chunk):
                 for inner in _chunk_records(record):
@@ -470,8 +603,8 @@ def _parse_mcap(data: bytes, *, source: str) -> FlightLog:
 
     metadata = dict(log_meta)
     if failure is not None:
-        lost = len(data) - good_end
-        span = _lost_chunk_span(data, good_end)
+        lost = size - good_end
+        span = _lost_chunk_span(fh, good_end)
         last = (pd.Timestamp(collector.last_time, unit="ns", tz="UTC").isoformat()
                 if collector.last_time is not None else "the start")
         detail = ""
@@ -482,12 +615,12 @@ def _parse_mcap(data: bytes, *, source: str) -> FlightLog:
                       f"({(span[1] - span[0]) / 1e9:.3g} s)")
         warnings.warn(
             f"{source}: truncated or corrupt MCAP: read {collector.messages} message(s) up to "
-            f"{last}; lost {lost} of {len(data)} bytes ({100 * lost / len(data):.1f} %) "
+            f"{last}; lost {lost} of {size} bytes ({100 * lost / size:.1f} %) "
             f"after byte {good_end}{detail} ({failure})",
             KitewindWarning,
             stacklevel=2,
         )
-        metadata["truncated"] = {"bytes_lost": lost, "bytes_total": len(data),
+        metadata["truncated"] = {"bytes_lost": lost, "bytes_total": size,
                                  "last_sample": last, "reason": failure}
     streams = check_streams(streams, source=source)
     return FlightLog(streams=streams, site=site, system=system, format="kitewind-mcap",
