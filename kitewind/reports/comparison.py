@@ -862,7 +862,8 @@ def power_density_table(
     DataFrame
         ``height`` [m], ``n_windows``, ``estimate`` and ``lidar_same_windows`` (over the
         per-height matches) and ``lidar_flight`` (the lidar over all valid windows) [W/m^2],
-        ``estimate_mean_speed``, ``lidar_mean_speed`` [m/s].
+        ``estimate_mean_speed``, ``lidar_same_windows_mean_speed``, ``lidar_mean_speed``
+        (all valid windows) [m/s].
     """
     settings = settings or ComparisonSettings()
     rho = settings.air_density if settings.air_density is not None else STANDARD_AIR_DENSITY
@@ -891,6 +892,9 @@ def power_density_table(
                 if len(flight)
                 else math.nan,
                 "estimate_mean_speed": float(grp["wind_speed"].mean()) if len(grp) else math.nan,
+                "lidar_same_windows_mean_speed": float(grp["lidar_wind_speed"].mean())
+                if len(grp)
+                else math.nan,
                 "lidar_mean_speed": float(flight[h].mean()) if len(flight) else math.nan,
             }
         )

@@ -410,6 +410,13 @@ def figure_profiles(comparison: Comparison) -> Figure:
         ax1.plot(
             pdt["estimate_mean_speed"], h, "s", color=ESTIMATE_COLOR, label="estimate (per height)"
         )
+        ax1.plot(
+            pdt["lidar_same_windows_mean_speed"],
+            h,
+            "x",
+            color="#E69F00",
+            label="lidar (same windows)",
+        )
         for name, color, label in (
             ("lidar_all_heights", LIDAR_AT_KITE_COLOR, "lidar power law"),
             ("estimate", ESTIMATE_COLOR, "estimate power law"),
