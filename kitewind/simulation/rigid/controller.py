@@ -12,7 +12,8 @@ tangent plane, measured from "up" (increasing elevation) toward increasing ``phi
   straight leg the heading set point is the great-circle bearing to the target point
   ``(+-phi_0, theta_0 + dtheta)``; when the kite passes ``|phi| > phi_0 - lead`` it turns
   *downward* (or upward, option ``loops``) with a constant steering input until its heading
-  points at the opposite target, then flies the next leg. The heading loop is ``u = k_psi wrap(psi_set - psi) - k_r
+  points at the opposite target, then flies the next leg. The heading loop is
+  ``u = k_psi wrap(psi_set - psi) - k_r
   dpsi/dt`` (the turn-rate law of a ground-steered kite: ``dpsi/dt`` is roughly
   proportional to airspeed times steering).
 * Transition to reel-in when ``L >= L_max``: depower ramps to 1 and the kite is steered

@@ -14,9 +14,32 @@ from ..wind import WindField
 from .config import RigidKiteConfig
 from .controller import ControllerConfig, PumpingController
 from .dynamics import (
-    D_ACC, D_ALPHA, D_SIZE, D_T0, D_TAU, D_TK, D_VA, P_CMODE, P_DEPOWER, P_DL, P_DR,
-    L_EA, P_KRO, P_LINE, P_LSTRIDE, P_MODE, P_STEER, P_TMAX, P_TMIN, P_VSET, drum_index, energy, integrate, node_index,
-    rotation, state_size,
+    D_ACC,
+    D_ALPHA,
+    D_SIZE,
+    D_T0,
+    D_TAU,
+    D_TK,
+    D_VA,
+    L_EA,
+    P_CMODE,
+    P_DEPOWER,
+    P_DL,
+    P_DR,
+    P_KRO,
+    P_LINE,
+    P_LSTRIDE,
+    P_MODE,
+    P_STEER,
+    P_TMAX,
+    P_TMIN,
+    P_VSET,
+    drum_index,
+    energy,
+    integrate,
+    node_index,
+    rotation,
+    state_size,
 )
 
 __all__ = ["RigidSimulator", "SimulationDiverged", "simulate_rigid"]
@@ -44,11 +67,15 @@ class RigidSimulator:
         Pumping-cycle controller settings.
     output_rate : float
         Rate of the controller and of the recorded samples. [Hz]
+    start_length : float, optional
+        Main-line length of the trimmed start (default ``length_min + 10 m``). [m]
+    start_time : float
+        Wind-field time of the start (negative for a spin-up before ``t = 0``). [s]
     """
 
     def __init__(self, wind: WindField, *, config: RigidKiteConfig | None = None,
                  controller: ControllerConfig | None = None, output_rate: float = 100.0,
-                 start_length: float | None = None) -> None:
+                 start_length: float | None = None, start_time: float = 0.0) -> None:
         self.wind = wind
         self.config = config or RigidKiteConfig()
         self.ccfg = controller or ControllerConfig()
@@ -63,11 +90,11 @@ class RigidSimulator:
                       np.ascontiguousarray(tab.damping))
         self.wargs = wind.kernel_args()
         self.diag = np.zeros(D_SIZE)
-        self.t = 0.0
+        self.t = float(start_time)
         self.substeps = max(1, int(round(1.0 / (self.config.time_step * self.output_rate))))
         self.dt = 1.0 / (self.output_rate * self.substeps)
         self.y = self._trimmed_start(start_length or self.ccfg.length_min + 10.0)
-        w0 = wind.velocity(0.0, self.y[0:3])
+        w0 = wind.velocity(self.t, self.y[0:3])
         self.controller = PumpingController(self.ccfg, w0)
         self._set_controls()
         integrate(self.y, self.t, self.dt, 0, self.P, self.attach, self.exits, *self._aero,
@@ -79,7 +106,7 @@ class RigidSimulator:
         c = self.ccfg
         n = self.config.segments
         y = np.zeros(state_size(n))
-        speed, direction = self.wind.reference(0.0)
+        speed, direction = self.wind.reference(self.t)
         down = np.array([-math.cos(float(direction) - self.wind.x_axis_azimuth),
                          math.sin(float(direction) - self.wind.x_axis_azimuth), 0.0])
         side = np.array([-down[1], down[0], 0.0])
@@ -97,7 +124,7 @@ class RigidSimulator:
         B = np.column_stack([t_b, y_b, d_b])
         R = G @ B.T
         q = _quaternion(R)
-        mean = self.wind.mean_velocity(0.0, length * math.sin(theta))[0]
+        mean = self.wind.mean_velocity(self.t, length * math.sin(theta))[0]
         v0 = 2.5 * float(np.hypot(mean[0], mean[1])) + 2.0
         dist = length + float(np.dot(d_b, self.attach[0]))
         x = rhat * dist
@@ -200,7 +227,7 @@ def _quaternion(R: np.ndarray) -> np.ndarray:
 def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig | None = None,
                    controller: ControllerConfig | None = None, start: str | pd.Timestamp =
                    "2024-01-01T12:00:00Z", output_rate: float = 100.0,
-                   anemometer_height: float = 10.0,
+                   anemometer_height: float | None = 10.0, spin_up: float = 30.0,
                    progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
     """Fly the rigid-body kite for ``duration`` seconds and return the raw simulation table.
 
@@ -218,8 +245,11 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         UTC time of ``t = 0``.
     output_rate : float
         Rate of the raw table (and of the controller). [Hz]
-    anemometer_height : float
-        Height of the simulated ground anemometer. [m]
+    anemometer_height : float or None
+        Height of the simulated ground anemometer (None: no anemometer columns). [m]
+    spin_up : float
+        Simulated time before ``t = 0`` that is not recorded, so that the start-up transient
+        of the trimmed start is not in the table (the wind field runs from ``-spin_up``). [s]
     progress : callable, optional
         ``progress(done, total)`` called about a hundred times.
 
@@ -238,8 +268,14 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         If the kite touches the ground, a line goes slack for more than 0.5 s, or the state
         becomes non-finite.
     """
-    sim = RigidSimulator(wind, config=config, controller=controller, output_rate=output_rate)
+    sim = RigidSimulator(wind, config=config, controller=controller, output_rate=output_rate,
+                         start_time=-float(spin_up))
     n = sim.n
+    for _ in range(int(round(spin_up * output_rate))):
+        sim.step()
+        if not np.all(np.isfinite(sim.y)) or sim.y[2] < 2.0:
+            raise SimulationDiverged("the kite crashed during the spin-up")
+    sim.t = 0.0 if abs(sim.t) < 1e-6 else sim.t
     steps = int(round(duration * output_rate))
     rec = np.empty((steps + 1, 24))
     phases: list[str] = []
@@ -298,10 +334,11 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
     speed, direction = wind.speed_direction(wk[:, :2])
     mean = wind.mean_velocity(times, pos[:, 2])
     mspeed, mdir = wind.speed_direction(mean[:, :2])
-    anem = np.zeros_like(pos)
-    anem[:, 2] = anemometer_height
-    ga = wind.velocity(times, anem)
-    gspeed, gdir = wind.speed_direction(ga[:, :2])
+    if anemometer_height is not None:
+        anem = np.zeros_like(pos)
+        anem[:, 2] = anemometer_height
+        ga = wind.velocity(times, anem)
+        gspeed, gdir = wind.speed_direction(ga[:, :2])
     cols = {
         "position_x": rec[:, 0], "position_y": rec[:, 1], "position_z": rec[:, 2],
         "velocity_x": rec[:, 3], "velocity_y": rec[:, 4], "velocity_z": rec[:, 5],
@@ -314,11 +351,13 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         "wind_direction": direction, "wind_speed_mean": mspeed, "wind_direction_mean": mdir,
         "phase": np.array(phases, dtype=object),
         "wind_z": wk[:, 2], "depower_input": rec[:, 17],
-        "ground_wind_speed": gspeed, "ground_wind_direction": gdir,
         "tether_force_main": rec[:, 18], "tether_force_left": rec[:, 19],
         "tether_force_right": rec[:, 20], "kite_tether_force": rec[:, 21],
         "angle_of_attack": rec[:, 22], "mechanical_power": rec[:, 23],
     }
+    if anemometer_height is not None:
+        cols["ground_wind_speed"] = gspeed
+        cols["ground_wind_direction"] = gdir
     raw = make_raw_table(times, cols, start=start)
     if failure is not None:
         exc = SimulationDiverged(failure)

@@ -1,0 +1,166 @@
+"""One entry point for synthetic flights: scenario in, log + truth (+ lidar) out.
+
+>>> from kitewind.simulation.api import simulate
+>>> sim = simulate("step", fidelity="point", duration=120.0)   # doctest: +SKIP
+>>> sim.log, sim.truth, sim.raw                                  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import pandas as pd
+
+from ..data_formats.flightlog import FlightLog
+from ..data_formats.systems import load_system
+from ..exceptions import ConfigurationError
+from .scenarios import Scenario, load_scenario
+
+__all__ = ["FIDELITIES", "SimulationOutput", "simulate"]
+
+FIDELITIES: tuple[str, ...] = ("rigid", "point")
+
+
+class SimulationOutput(NamedTuple):
+    """What :func:`simulate` returns.
+
+    Attributes
+    ----------
+    raw : DataFrame
+        Raw simulation table (:mod:`kitewind.simulation.truth`), UTC index.
+    log : FlightLog
+        Noisy sensor streams with site and system metadata.
+    truth : DataFrame
+        Truth table (:func:`kitewind.simulation.truth.truth_table`).
+    lidar_text : str or None
+        WINDCUBE v2 ``.sta`` text of the same wind field (if ``lidar=True``).
+    scenario : Scenario
+        The scenario actually flown (after overrides).
+    """
+
+    raw: pd.DataFrame
+    log: FlightLog
+    truth: pd.DataFrame
+    lidar_text: str | None = None
+    scenario: Scenario | None = None
+
+
+def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rigid",
+             duration: float | None = None, seed: int = 0,
+             progress: Callable[[int, int], None] | None = None,
+             wind_speed: float | None = None, wind_direction: float | None = None,
+             turbulence: float | None = None, shear_exponent: float | None = None,
+             site_heading: float | None = None, lidar: bool = False,
+             sensor_options: Mapping[str, Any] | None = None,
+             rigid_options: Mapping[str, Any] | None = None) -> SimulationOutput:
+    """Fly a scenario with the rigid-body or the point-mass simulator.
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        Built-in name (``steady``, ``step``, ``shear``, ``day``), a YAML scenario file or a
+        :class:`~kitewind.simulation.scenarios.Scenario`.
+    fidelity : {"rigid", "point"}
+        ``rigid``: rigid-body kite, three discretised tethers, drums, pumping controller
+        (:mod:`kitewind.simulation.rigid`); ``point``: the estimator's point-mass model
+        (:func:`kitewind.simulation.pointmass.simulate_pointmass`).
+    duration : float, optional
+        Simulated (recorded) time; default the scenario's. [s]
+    seed : int
+        Seed of the turbulence (unless the scenario fixes one), sensor noise and lidar noise.
+    progress : callable, optional
+        ``progress(done, total)`` while flying.
+    wind_speed : float, optional
+        Overrides the initial reference wind speed (later changes scale with it). [m/s]
+    wind_direction : float, optional
+        Overrides the initial wind direction (FROM, clockwise from north; later changes
+        shift with it). [rad]
+    turbulence : float, optional
+        Turbulence intensity. [-]
+    shear_exponent : float, optional
+        Power-law shear exponent. [-]
+    site_heading : float, optional
+        True-north azimuth of the ground frame's ``+x`` axis. [rad]
+    lidar : bool
+        Also simulate a WINDCUBE v2 ten-minute file at the scenario's lidar heights (needs at
+        least ten minutes).
+    sensor_options : dict, optional
+        Extra :func:`~kitewind.simulation.sensors.sample_sensors` options (``rates``,
+        ``noise``, ``bias``, ``scale``, ``dropout``), merged over the scenario's.
+    rigid_options : dict, optional
+        Overrides of :class:`~kitewind.simulation.rigid.RigidKiteConfig` (for example
+        ``segments``, ``time_step``); rigid fidelity only.
+
+    Returns
+    -------
+    SimulationOutput
+
+    Raises
+    ------
+    ConfigurationError
+        On an unknown scenario, fidelity or option.
+    SimulationDiverged
+        If the rigid-body kite crashes or a line goes slack.
+    """
+    from .sensors import sample_sensors
+    from .truth import truth_table
+
+    if fidelity not in FIDELITIES:
+        raise ConfigurationError(f"unknown fidelity {fidelity!r}; choose one of {FIDELITIES}")
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = sc.with_overrides(wind_speed=wind_speed, wind_direction=wind_direction,
+                           turbulence=turbulence, shear_exponent=shear_exponent,
+                           site_heading=site_heading)
+    duration = float(duration if duration is not None else sc.duration)
+    if duration <= 0:
+        raise ConfigurationError(f"duration must be > 0, got {duration}")
+    wind = sc.wind_field(seed=seed)
+    system = load_system(sc.system)
+    sensors = {**sc.sensors, **dict(sensor_options or {})}
+    wall = time.perf_counter()
+    if fidelity == "point":
+        from .pointmass import simulate_pointmass
+
+        out = simulate_pointmass(duration=duration, wind=wind, system=system, site=sc.site,
+                                 seed=seed, progress=progress, start=sc.start,
+                                 sensor_options=sensors)
+        raw, log = out.raw, out.log
+    else:
+        from .rigid import ControllerConfig, RigidKiteConfig, simulate_rigid
+
+        try:
+            ccfg = ControllerConfig(**sc.controller)
+            rcfg = RigidKiteConfig(system=system, **dict(rigid_options or {}))
+        except TypeError as exc:
+            raise ConfigurationError(f"scenario {sc.name!r}: bad controller or rigid option: "
+                                     f"{exc}") from exc
+        raw = simulate_rigid(wind, duration=duration, config=rcfg, controller=ccfg,
+                             start=sc.start, anemometer_height=sc.site.anemometer_height,
+                             progress=progress)
+        meta = {"simulation": {
+            "simulator": "rigid", "scenario": sc.name, "fidelity": fidelity,
+            "duration": duration, "seed": seed,
+            "segments": rcfg.segments, "time_step": rcfg.time_step,
+            "controller": dataclasses.asdict(ccfg),
+            "wind": {"speed": wind.speed, "direction": wind.direction,
+                     "reference_height": wind.reference_height, "shear": wind.shear,
+                     "shear_exponent": wind.shear_exponent,
+                     "turbulence_intensity": wind.turbulence_intensity, "seed": wind.seed,
+                     "changes": [dataclasses.asdict(c) for c in wind.changes]},
+            "wall_time_s": time.perf_counter() - wall,
+        }}
+        log = sample_sensors(raw, site=sc.site, system=system, seed=seed, metadata=meta,
+                             **sensors)
+    text = None
+    if lidar:
+        from .lidar import lidar_statistics, sta_text
+
+        stats = lidar_statistics(wind, duration=duration, heights=sc.lidar_heights,
+                                 start=raw.index[0], seed=seed)
+        text = sta_text(stats, site=sc.site)
+    return SimulationOutput(raw=raw, log=log, truth=truth_table(raw), lidar_text=text,
+                            scenario=sc)
