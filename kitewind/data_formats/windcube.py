@@ -150,6 +150,18 @@ def _metadata(header: dict[str, str]) -> dict[str, Any]:
 def _parse_windcube(text: str, source: str) -> tuple[pd.DataFrame, dict[str, str], int]:
     lines = text.splitlines()
     header, col = _parse_header(lines, source)
+    n_fields = len(lines[col].split("\t"))
+    data_lines = [i for i in range(col + 1, len(lines)) if lines[i].strip()]
+    if data_lines:
+        last = data_lines[-1]
+        got = len(lines[last].rstrip("\r").split("\t"))
+        if got < n_fields - 1:  # the trailing tab may be missing
+            warnings.warn(
+                f"{source}: line {last + 1} is truncated ({got} of {n_fields} fields); "
+                "its missing values are NaN",
+                KitewindWarning,
+                stacklevel=3,
+            )
     body = "\n".join(lines[col:])
     frame = pd.read_csv(
         io.StringIO(body),

@@ -11,7 +11,7 @@ import pytest
 
 from kitewind.data_formats.lidar import describe_lidar, read_lidar, resample_profile
 from kitewind.data_formats.windcube import read_windcube_rtd, read_windcube_sta, write_windcube_sta
-from kitewind.exceptions import FormatError
+from kitewind.exceptions import FormatError, KitewindWarning
 
 REPO = Path(__file__).resolve().parents[2]
 EDGE = REPO / "tests" / "data" / "lidar"
@@ -157,3 +157,12 @@ def test_write_windcube_sta_round_trip(tmp_path: Path) -> None:
     # absent sensors are written as 999.00 and masked again on reading
     assert np.isnan(again.met["temperature"].iloc[0])
     assert again.met["pressure"].iloc[1] == pytest.approx(999.5 * 100)
+
+
+def test_truncated_file_warns_and_keeps_the_rows(windcube_dir: Path) -> None:
+    raw = (windcube_dir / "WLS7-164_2016_11_24__00_00_00.sta").read_bytes()
+    cut = raw[: len(raw) // 2 + 37]
+    with pytest.warns(KitewindWarning, match="truncated"):
+        p = read_windcube_sta(io.BytesIO(cut))
+    assert len(p) == 70
+    assert p.data.iloc[-1].isna().any() and p.data.iloc[-2].notna().all()
