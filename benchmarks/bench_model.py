@@ -17,7 +17,18 @@ import numpy as np
 
 from kitewind.data_formats.flightlog import Site
 from kitewind.data_formats.systems import load_system
-from kitewind.model import NX, NZ, fx_into, hx_into, input_vector, pack_parameters, state_vector
+from kitewind.model import (
+    NX,
+    NZ,
+    fx,
+    fx_hx_into,
+    fx_into,
+    hx,
+    hx_into,
+    input_vector,
+    pack_parameters,
+    state_vector,
+)
 from kitewind.simulation.pointmass import simulate_pointmass
 from kitewind.simulation.wind import WindField
 
@@ -44,18 +55,48 @@ def _loop_hx(q, u, p, n):
     return acc
 
 
+@numba.njit(cache=True)
+def _loop_fused(q, u, p, n):
+    out = np.empty(NX)
+    z = np.empty(NZ)
+    acc = 0.0
+    for k in range(n):
+        q[0] += 1e-9 * k
+        fx_hx_into(q, u, p, 0.01, out, z)
+        acc += z[3]
+    return acc
+
+
+@numba.njit(cache=True)
+def _loop_alloc(q, u, p, n):
+    acc = 0.0
+    for k in range(n):
+        q[0] += 1e-9 * k
+        acc += fx(q, u, p, 0.01)[6] + hx(q, u, p)[3]
+    return acc
+
+
+def _best(loop, q, u, p, n, repeat=5):
+    loop(q.copy(), u, p, 10)
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        loop(q.copy(), u, p, n)
+        best = min(best, time.perf_counter() - t)
+    return best / n
+
+
 def main(minutes: float = 30.0) -> None:
     p = pack_parameters(load_system("ek30"))
     q = state_vector([120.0, 40.0, 160.0], [-5.0, 28.0, 6.0], [8.0, 1.0], c_L=0.8, c_D=0.15,
                      c_u=0.3)
     u = input_vector(steering=0.1, length=205.0, reelout_speed=2.0)
-    n = 2_000_000
-    for name, loop in (("fx_into", _loop_fx), ("hx_into", _loop_hx)):
-        loop(q.copy(), u, p, 10)
-        t = time.perf_counter()
-        loop(q.copy(), u, p, n)
-        dt = time.perf_counter() - t
-        print(f"{name}: {dt / n * 1e9:.0f} ns per call (compiled loop, {n} calls)")
+    n = 500_000
+    for name, loop in (("fx_into", _loop_fx), ("hx_into", _loop_hx),
+                       ("fx_hx_into (fused)", _loop_fused),
+                       ("fx + hx (allocating)", _loop_alloc)):
+        print(f"{name}: {_best(loop, q, u, p, n) * 1e9:.0f} ns per call "
+              f"(compiled loop, best of 5 x {n})")
 
     wind = WindField(speed=8.0, x_axis_azimuth=math.pi / 2)
     t = time.perf_counter()

@@ -367,3 +367,17 @@ def test_pack_parameters_accepts_system_and_duck_type():
     assert pack_parameters(SYSTEM, tether_drag_weighting="paper")[P_TETHER_DRAG_WEIGHTING] == 0
     with pytest.raises(ValueError):
         pack_parameters(SYSTEM, tether_drag_weighting="half")
+
+
+@pytest.mark.parametrize("mode", ["reel-speed", "torque"])
+def test_fused_step_and_measurement_equal_separate_calls(mode):
+    from kitewind.model import fx_hx_into
+
+    x, v, w = _flying_state()
+    q = state_vector(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, acceleration=[3.0, -2.0, 1.0])
+    u = input_vector(steering=0.3, length=170.0, reelout_speed=1.5, reelout_acceleration=0.3,
+                     torque=600.0, mode=mode)
+    out, z = np.empty(NX), np.empty(NZ)
+    fx_hx_into(q, u, P, 0.01, out, z)
+    np.testing.assert_array_equal(out, fx(q, u, P, 0.01))
+    np.testing.assert_allclose(z, hx(fx(q, u, P, 0.01), u, P), rtol=1e-14, atol=1e-12)
