@@ -181,9 +181,10 @@ def bench_filterpy(fx, hx, prob: dict, steps: int) -> dict:
     n, m = N_STATE, prob["z"].shape[1]
     u, p, z = prob["u"], prob["p"], prob["z"].astype(np.float64)
     k_box = [0]
+    shift = 0 if prob.get("fx_next_input", False) else 1
 
-    def f(x, dt):
-        return fx(np.ascontiguousarray(x), u[k_box[0]], p, dt)
+    def f(x, dt):  # predict to step k: input u[k] ("next" convention) or u[k - 1]
+        return fx(np.ascontiguousarray(x), u[max(k_box[0] - shift, 0)], p, dt)
 
     def h(x):
         return hx(np.ascontiguousarray(x), u[k_box[0]], p)
@@ -219,8 +220,10 @@ def bench_filterpy(fx, hx, prob: dict, steps: int) -> dict:
 def rss_child(N: int, keep_smoothed: bool) -> None:
     from kitewind.estimation.smoother import run_smoother
 
+    import psutil
+
     prob = make_problem(N)
-    after_data = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    after_data = psutil.Process().memory_info().rss / 2**20
     checksum = [0.0]
 
     def sink(a, b, x, s):
@@ -230,20 +233,64 @@ def rss_child(N: int, keep_smoothed: bool) -> None:
     res = run_smoother(toy_fx, toy_hx, **prob, dtype=np.float32,
                        sink=None if keep_smoothed else sink, chunk=100000)
     wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux -> MiB
     ok = bool(np.isfinite(res.x).all() if keep_smoothed else np.isfinite(checksum[0]))
     print(json.dumps(dict(steps=N, keep_smoothed=keep_smoothed, peak_rss_mb=peak,
                           rss_after_inputs_mb=after_data, wall_s=wall,
                           us_per_step=wall / N * 1e6, finite=ok)))
 
 
-def kite_model():
-    """The real kite model's (fx, hx, problem builder) when kitewind.model provides them."""
+def kite_problem(N: int, seed: int = 0):
+    """(fx, hx, problem) for the real kite model :mod:`kitewind.model` (EK30 preset), or None.
+
+    A log simulated with the model itself: 200 m of tether in reel-speed mode, sinusoidal
+    steering, wind 8 m/s along +x, sensor noise of the paper's table, all 15 measurements.
+    """
     try:
-        import kitewind.model as km  # noqa: F401
+        import kitewind.model as km
+        from kitewind.data_formats.systems import load_system
     except ImportError:
         return None
-    return getattr(km, "benchmark_problem", None)
+    if not all(hasattr(km, a) for a in ("fx", "hx", "pack_parameters", "state_vector")):
+        return None
+    system = load_system("ek30")
+    p = km.pack_parameters(system)
+    t = np.arange(N) * DT
+    u = np.zeros((N, km.NU))
+    u[:, km.U_STEERING] = 0.3 * np.sin(2 * np.pi * t / 16.0)
+    u[:, km.U_LENGTH] = 200.0
+    u[:, km.U_REELOUT_SPEED] = 0.0
+    u[:, km.U_REELOUT_ACCELERATION] = 0.0
+    u[:, km.U_TORQUE] = np.nan
+    u[:, km.U_MODE] = km.MODE_REEL_SPEED
+    el = np.radians(30.0)
+    q = km.state_vector(200 * np.array([np.cos(el), 0.0, np.sin(el)]),
+                        np.array([0.0, 20.0, 0.0]), np.array([8.0, 0.0]),
+                        c_L=0.8, c_D=0.15, c_u=0.3)
+    q[km.IA] = km.model_acceleration(q, u[0], p)[0]
+    sn = system.sensor_noise
+    Rs = np.array([sn["tether_length"], sn["tether_angle"], sn["tether_angle"],
+                   sn["tether_force"], *[sn["acceleration"]] * 3, sn["airspeed_squared"],
+                   *[sn["gps_position"]] * 3, *[sn["gps_velocity"]] * 3,
+                   sn["tether_reelout_speed"]])
+    rng = np.random.default_rng(seed)
+    z = np.empty((N, km.NZ))
+    for k in range(N):
+        z[k] = km.hx(q, u[k], p)
+        q = km.fx(q, u[min(k + 1, N - 1)], p, DT)
+    if not np.isfinite(z).all():
+        raise RuntimeError("kite-model simulation for the benchmark left the finite range")
+    z += Rs * rng.standard_normal(z.shape)
+    z[:, 1:3] = np.arctan2(np.sin(z[:, 1:3]), np.cos(z[:, 1:3]))
+    pn = system.process_noise
+    qd = np.array([pn["position"]] * 3 + [pn["velocity"]] * 3 + [pn["acceleration"]] * 3
+                  + [pn["wind"]] * 2 + [pn["c_L"], pn["c_D"], pn["c_u"]])
+    x0 = z[0, 8:11].astype(float)
+    xg = km.state_vector(x0, z[0, 11:14], np.array([6.0, 2.0]), c_L=0.6, c_D=0.12, c_u=0.25)
+    S0 = np.diag([5.0, 5, 5, 3, 3, 3, 10, 10, 10, 3, 3, 0.3, 0.05, 0.3])
+    prob = dict(x0=xg, S0=S0, u=u, z=z, Qs=np.diag(qd), Rs=Rs, p=p, dt=DT,
+                angle_mask=km.ANGLE_MASK, fx_next_input=True)
+    return km.fx, km.hx, prob
 
 
 def main() -> None:
@@ -272,9 +319,9 @@ def main() -> None:
     report = dict(model="toy-14", ours=ours, filterpy=fp,
                   speedup_filter=fp["filter_us"] / ours["filter_us"])
     print(json.dumps(report, indent=1))
-    builder = kite_model()
-    if builder is not None:
-        fx, hx, kprob = builder(args.steps)
+    kite = kite_problem(args.steps)
+    if kite is not None:
+        fx, hx, kprob = kite
         kours = bench_estimator(fx, hx, kprob, args.repeat)
         kfp = bench_filterpy(fx, hx, kprob, args.filterpy_steps)
         print(json.dumps(dict(model="kitewind.model", ours=kours, filterpy=kfp,

@@ -19,6 +19,21 @@ FX_SIGNATURE = _vec(_vec, _vec, _vec, types.float64)
 HX_SIGNATURE = _vec(_vec, _vec, _vec)
 FX_TYPE = types.FunctionType(FX_SIGNATURE)
 HX_TYPE = types.FunctionType(HX_SIGNATURE)
+# Optional allocation-free variants: fx_into(x, u, p, dt, out) -> out, hx_into(x, u, p, out) -> out
+FX_INTO_SIGNATURE = _vec(_vec, _vec, _vec, types.float64, _vec)
+HX_INTO_SIGNATURE = _vec(_vec, _vec, _vec, _vec)
+FX_INTO_TYPE = types.FunctionType(FX_INTO_SIGNATURE)
+HX_INTO_TYPE = types.FunctionType(HX_INTO_SIGNATURE)
+
+
+@nb.njit(cache=True)
+def _no_fx_into(x, u, p, dt, out):  # pragma: no cover - placeholder, never called
+    return out
+
+
+@nb.njit(cache=True)
+def _no_hx_into(x, u, p, out):  # pragma: no cover - placeholder, never called
+    return out
 
 _DISPATCHERS: dict[tuple[str, tuple[Any, ...]], Any] = {}
 
@@ -42,9 +57,18 @@ def _get(name: str, first: tuple[Any, ...], args: tuple[Any, ...]) -> Any:
     return disp
 
 
-def call_filter_chunk(fx: Any, hx: Any, *args: Any) -> None:
-    """Run :func:`kitewind.estimation._kernels.filter_chunk` compiled for these types."""
-    _get("filter_chunk", (FX_TYPE, HX_TYPE), args)(fx, hx, *args)
+def call_filter_chunk(fx: Any, hx: Any, fx_into: Any, hx_into: Any, *args: Any) -> None:
+    """Run :func:`kitewind.estimation._kernels.filter_chunk` compiled for these types.
+
+    ``fx_into``/``hx_into`` may be None (then the allocating ``fx``/``hx`` are called).
+    """
+    use_into = fx_into is not None
+    if (hx_into is None) != (fx_into is None):
+        raise TypeError("give both fx_into and hx_into, or neither")
+    fxi = fx_into if use_into else _no_fx_into
+    hxi = hx_into if use_into else _no_hx_into
+    _get("filter_chunk", (FX_TYPE, HX_TYPE, FX_INTO_TYPE, HX_INTO_TYPE, types.boolean),
+         args)(fx, hx, fxi, hxi, use_into, *args)
 
 
 def call_smooth_segment(*args: Any) -> None:

@@ -48,7 +48,7 @@ def wrap_angle(a: float) -> float:  # pragma: no cover
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def measurement_update(hx, x, S, uk, zk, p, Rs, angle, gamma, wm, c, gate,
+def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, gamma, wm, c, gate,
                        X, Z, A1, A2, v, idx, nu, dzb, rej, acc, stats):  # pragma: no cover
     """One downdate-free square-root measurement update, in place on ``x`` and ``S``.
 
@@ -65,10 +65,14 @@ def measurement_update(hx, x, S, uk, zk, p, Rs, angle, gamma, wm, c, gate,
     if not any_meas:
         return 0.0, 0
     merwe_sigma_points(x, S, gamma, X)
-    for i in range(ns + 1):
-        zi = hx(X[i], uk, p)
-        for j in range(m):
-            Z[i, j] = zi[j]
+    if use_into:
+        for i in range(ns + 1):
+            hxi(X[i], uk, p, Z[i])
+    else:
+        for i in range(ns + 1):
+            zi = hx(X[i], uk, p)
+            for j in range(m):
+                Z[i, j] = zi[j]
     mu = 0
     for j in range(m):
         if not np.isfinite(zk[j]):
@@ -166,7 +170,7 @@ def measurement_update(hx, x, S, uk, zk, p, Rs, angle, gamma, wm, c, gate,
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def time_update(fx, x, S, uk, p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn,
+def time_update(fx, fxi, use_into, x, S, uk, p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn,
                 stats):  # pragma: no cover
     """One downdate-free square-root time update, in place on ``x`` and ``S``.
 
@@ -177,10 +181,14 @@ def time_update(fx, x, S, uk, p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn,
     n = x.shape[0]
     ns = 2 * n
     merwe_sigma_points(x, S, gamma, X)
-    for i in range(ns + 1):
-        xi = fx(X[i], uk, p, dt)
-        for a in range(n):
-            Xp[i, a] = xi[a]
+    if use_into:
+        for i in range(ns + 1):
+            fxi(X[i], uk, p, dt, Xp[i])
+    else:
+        for i in range(ns + 1):
+            xi = fx(X[i], uk, p, dt)
+            for a in range(n):
+                Xp[i, a] = xi[a]
     ok = all_finite(Xp, ns + 1, n)
     sw = math.sqrt(wm)
     sc = math.sqrt(c)
@@ -225,9 +233,10 @@ def clamp(x, xmin, xmax):  # pragma: no cover
             x[a] = xmax[a]
 
 
-def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, xmin, xmax,
-                 fx_off, k0, k1, n_total, out_off, out_x, out_std, out_nis, out_dof, rej, acc,
-                 stats, ck_every, ck_x, ck_S, seg_xf, seg_Sf, seg_Xp, seg_xpr):  # pragma: no cover
+def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c,
+                 gate, xmin, xmax, fx_off, k0, k1, n_total, out_off, out_x, out_std, out_nis,
+                 out_dof, rej, acc, stats, ck_every, ck_x, ck_S, seg_xf, seg_Sf, seg_Xp,
+                 seg_xpr):  # pragma: no cover
     """Run the filter over steps ``k0 ≤ k < k1`` (state ``x, S`` = prior at ``k0``, in place).
 
     At each step: measurement update with ``z[k]`` and ``u[k]``, store, then (unless ``k`` is
@@ -263,7 +272,8 @@ def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, x
                 ck_x[q, a] = x[a]
                 for b in range(n):
                     ck_S[q, a, b] = S[a, b]
-        nis, dof = measurement_update(hx, x, S, u[k], z[k], p, Rs, angle, gamma, wm, c, gate,
+        nis, dof = measurement_update(hx, hxi, use_into, x, S, u[k], z[k], p, Rs, angle, gamma,
+                                      wm, c, gate,
                                       X, Z, A1, A2, v, idx, nu, dzb, rej, acc, stats)
         clamp(x, xmin, xmax)
         out_nis[k] = nis
@@ -285,7 +295,8 @@ def filter_chunk(fx, hx, x, S, u, z, Qs, Rs, p, dt, angle, gamma, wm, c, gate, x
                 Xp = seg_Xp[k - k0]
             else:
                 Xp = Xp_work
-            time_update(fx, x, S, u[k + fx_off], p, dt, Qs, gamma, wm, c, X, Xp, TU, v, xn, stats)
+            time_update(fx, fxi, use_into, x, S, u[k + fx_off], p, dt, Qs, gamma, wm, c, X, Xp, TU,
+                        v, xn, stats)
             clamp(x, xmin, xmax)
             if store_seg:
                 for a in range(n):

@@ -91,13 +91,14 @@ def run_smoother(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any,
                  chunk: int = 10000, checkpoint_every: int = 1000, dtype: Any = np.float64,
                  sink: BlockSink | None = None,
                  filter_sink: BlockSink | None = None,
-                 fx_next_input: bool = False) -> SmootherResult:
+                 fx_next_input: bool = False, fx_into: Any = None,
+                 hx_into: Any = None) -> SmootherResult:
     """Run the square-root UKF forward and the unscented RTS smoother backward.
 
     Parameters
     ----------
     fx, hx, x0, S0, u, z, Qs, Rs, p, dt, angle_mask, alpha, beta, kappa, gate_probability, \
-x_min, x_max, fx_next_input
+x_min, x_max, fx_next_input, fx_into, hx_into
         As for :func:`kitewind.estimation.srukf.run_filter`.
     progress : callable, optional
         ``progress(done, total)`` with ``total = 2 N`` (forward pass, then the backward pass
@@ -134,7 +135,7 @@ x_min, x_max, fx_next_input
     prob = _prepare(fx, hx, x0=x0, S0=S0, u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt,
                     angle_mask=angle_mask, alpha=alpha, beta=beta, kappa=kappa,
                     gate_probability=gate_probability, x_min=x_min, x_max=x_max,
-                    fx_next_input=fx_next_input)
+                    fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into)
     dtype = _check_dtype(dtype)
     if int(checkpoint_every) < 1:
         raise ConfigurationError(f"checkpoint_every must be >= 1, got {checkpoint_every}")
@@ -143,6 +144,7 @@ x_min, x_max, fx_next_input
     chunk = max(int(chunk), 1)
     n_seg = -(-N // K)
     head = prob.kernel_head()
+    models = prob.models()
     w = prob.weights
 
     # Forward pass: NIS, counts and checkpoints only.
@@ -160,8 +162,8 @@ x_min, x_max, fx_next_input
     total = 2 * N
     for k0 in range(0, N, chunk):
         k1 = min(k0 + chunk, N)
-        call_filter_chunk(fx, hx, x, S, *head, k0, k1, N, 0, none_out, none_out, nis, dof, rej,
-                          acc, stats, K, ck_x, ck_S, *no_seg)
+        call_filter_chunk(*models, x, S, *head, k0, k1, N, 0, none_out, none_out, nis, dof,
+                          rej, acc, stats, K, ck_x, ck_S, *no_seg)
         if progress is not None:
             progress(k1, total)
 
@@ -195,8 +197,8 @@ x_min, x_max, fx_next_input
         L = b - a
         x = ck_x[s].copy()
         S = ck_S[s].copy()
-        call_filter_chunk(fx, hx, x, S, *head, a, b, N, a, blk_xf, blk_sf, nis_scratch, dof,
-                          dummy_rej, dummy_acc, dummy_stats, 0, *no_ck, seg_xf, seg_Sf, seg_Xp,
+        call_filter_chunk(*models, x, S, *head, a, b, N, a, blk_xf, blk_sf, nis_scratch,
+                          dof, dummy_rej, dummy_acc, dummy_stats, 0, *no_ck, seg_xf, seg_Sf, seg_Xp,
                           seg_xpr)
         call_smooth_segment(a, b, N, prob.Qs, w.gamma, w.wm, w.c, seg_xf, seg_Sf, seg_Xp,
                             seg_xpr, xs, Ss, blk_xs, blk_ss, stats)

@@ -131,6 +131,8 @@ class _Problem:
 
     fx: Any
     hx: Any
+    fx_into: Any
+    hx_into: Any
     x0: np.ndarray
     S0: np.ndarray
     u: np.ndarray
@@ -154,6 +156,9 @@ class _Problem:
     def n(self) -> int:
         return self.x0.shape[0]
 
+    def models(self) -> tuple[Any, Any, Any, Any]:
+        return (self.fx, self.hx, self.fx_into, self.hx_into)
+
     def kernel_head(self) -> tuple[Any, ...]:
         w = self.weights
         return (self.u, self.z, self.Qs, self.Rs, self.p, self.dt, self.angle, w.gamma, w.wm,
@@ -174,9 +179,15 @@ def _f64(a: Any, name: str, ndim: int, *, allow_f32: bool = False) -> np.ndarray
 def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs: Any, p: Any,
              dt: float, angle_mask: Any, alpha: float, beta: float, kappa: float,
              gate_probability: float | None, x_min: Any, x_max: Any,
-             fx_next_input: bool = False) -> _Problem:
+             fx_next_input: bool = False, fx_into: Any = None,
+             hx_into: Any = None) -> _Problem:
     check_model_function(fx, "fx")
     check_model_function(hx, "hx")
+    if (fx_into is None) != (hx_into is None):
+        raise ConfigurationError("give both fx_into and hx_into, or neither")
+    if fx_into is not None:
+        check_model_function(fx_into, "fx_into")
+        check_model_function(hx_into, "hx_into")
     x0a = np.array(x0, dtype=np.float64, order="C").reshape(-1)
     n = x0a.shape[0]
     S0a = np.array(S0, dtype=np.float64, order="C")
@@ -240,9 +251,16 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
     if np.shape(z_try) != (m,):
         raise ConfigurationError(
             f"hx returned shape {np.shape(z_try)}, expected ({m},) (the columns of z)")
-    return _Problem(fx=fx, hx=hx, x0=np.clip(x0a, xmin, xmax), S0=S0a, u=ua, z=za, Qs=Qsa,
-                    Rs=Rsa, p=pa, dt=float(dt), angle=angle, weights=weights, gate=gate,
-                    xmin=xmin, xmax=xmax, fx_off=1 if fx_next_input else 0)
+    if fx_into is not None:
+        out_x = fx_into(x0a, ua[0], pa, float(dt), np.empty(n))
+        out_z = hx_into(x0a, ua[0], pa, np.empty(m))
+        if not (np.array_equal(out_x, x_try, equal_nan=True)
+                and np.array_equal(out_z, z_try, equal_nan=True)):
+            raise ConfigurationError("fx_into/hx_into disagree with fx/hx at x0")
+    return _Problem(fx=fx, hx=hx, fx_into=fx_into, hx_into=hx_into,
+                    x0=np.clip(x0a, xmin, xmax), S0=S0a, u=ua, z=za, Qs=Qsa, Rs=Rsa, p=pa,
+                    dt=float(dt), angle=angle, weights=weights, gate=gate, xmin=xmin,
+                    xmax=xmax, fx_off=1 if fx_next_input else 0)
 
 
 def _empty_seg(n: int) -> tuple[np.ndarray, ...]:
@@ -256,7 +274,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
                gate_probability: float | None = 0.9999, x_min: Any = None,
                x_max: Any = None, progress: ProgressCallback | None = None,
                chunk: int = 10000, dtype: Any = np.float64,
-               sink: BlockSink | None = None, fx_next_input: bool = False) -> FilterResult:
+               sink: BlockSink | None = None, fx_next_input: bool = False,
+               fx_into: Any = None, hx_into: Any = None) -> FilterResult:
     """Run the square-root unscented Kalman filter over a whole log.
 
     Parameters
@@ -305,6 +324,11 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
         If True, the prediction from step ``k`` to ``k + 1`` calls ``fx`` with ``u[k + 1]``
         instead of ``u[k]`` (for a model whose ``fx`` takes the inputs at the time of the
         state it returns, as :func:`kitewind.model.fx` does). ``hx`` always gets ``u[k]``.
+    fx_into, hx_into : numba ``@njit`` functions, optional
+        Allocation-free variants ``fx_into(x, u, p, dt, out) -> out`` and
+        ``hx_into(x, u, p, out) -> out`` of the same model (both or neither). When given, the
+        compiled loop calls them instead of ``fx``/``hx`` (about 35 % less model time for
+        the kite model); ``fx``/``hx`` are still required and checked against them at ``x0``.
 
     Returns
     -------
@@ -320,7 +344,7 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
     prob = _prepare(fx, hx, x0=x0, S0=S0, u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt,
                     angle_mask=angle_mask, alpha=alpha, beta=beta, kappa=kappa,
                     gate_probability=gate_probability, x_min=x_min, x_max=x_max,
-                    fx_next_input=fx_next_input)
+                    fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into)
     dtype = _check_dtype(dtype)
     N, n, m = prob.n_steps, prob.n, prob.z.shape[1]
     chunk = max(int(chunk), 1)
@@ -343,8 +367,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
     for k0 in range(0, N, chunk):
         k1 = min(k0 + chunk, N)
         off = 0 if sink is None else k0
-        call_filter_chunk(fx, hx, x, S, *head, k0, k1, N, off, out_x, out_std, nis, dof, rej,
-                          acc, stats, 0, *ck, *seg)
+        call_filter_chunk(*prob.models(), x, S, *head, k0, k1, N, off, out_x, out_std, nis,
+                          dof, rej, acc, stats, 0, *ck, *seg)
         if sink is not None:
             sink(k0, k1, out_x[: k1 - k0], out_std[: k1 - k0])
         if progress is not None:

@@ -372,3 +372,33 @@ def test_fx_next_input_uses_the_following_row():
     ref = run_filter(lin_fx, lin_hx, **{**kw, "u": shifted})  # lin_hx ignores u
     np.testing.assert_array_equal(nxt.x, ref.x)
     assert np.abs(nxt.x - run_filter(lin_fx, lin_hx, **kw).x).max() > 1e-6
+
+
+@nb.njit(cache=True)
+def pend_fx_into(x, u, p, dt, out):
+    out[0] = x[0] + dt * x[1]
+    out[1] = x[1] + dt * (-x[2] * np.sin(x[0]) - p[0] * x[1] + u[0])
+    out[2] = x[2]
+    return out
+
+
+@nb.njit(cache=True)
+def pend_hx_into(x, u, p, out):
+    out[0] = np.sin(x[0]) + 0.5 * x[1]
+    out[1] = 0.3 * x[1] * x[1] + x[0]
+    out[2] = np.exp(0.1 * x[2]) * np.cos(x[0])
+    return out
+
+
+def test_allocation_free_model_variant_gives_identical_results():
+    pr = pend_problem()
+    kw = srukf_kwargs(pr)
+    ref = run_filter(pend_fx, pend_hx, **kw)
+    res = run_filter(pend_fx, pend_hx, **kw, fx_into=pend_fx_into, hx_into=pend_hx_into)
+    np.testing.assert_array_equal(res.x, ref.x)
+    np.testing.assert_array_equal(res.std, ref.std)
+    with pytest.raises(ConfigurationError):
+        run_filter(pend_fx, pend_hx, **kw, fx_into=pend_fx_into)
+    with pytest.raises(ConfigurationError):  # inconsistent pair
+        run_filter(lin_fx, lin_hx, **srukf_kwargs(lin_problem(N=5)), fx_into=pend_fx_into,
+                   hx_into=pend_hx_into)
