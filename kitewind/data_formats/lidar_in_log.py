@@ -11,6 +11,7 @@ lengths, or given).
 
 from __future__ import annotations
 
+import csv
 import io
 import re
 from pathlib import Path
@@ -23,7 +24,7 @@ from ..exceptions import FormatError, MissingColumnError
 from .lidar import LidarProfile, PathLike, build_profile, read_text
 from .windcube import HEIGHT_COLUMN, VARIABLE_MAP
 
-LIDAR_COLUMN = re.compile(r"(^|[,\s;])\d+(\.\d+)?m Wind Speed \(m/s\)")
+LIDAR_COLUMN = re.compile(r"(^|[,\s;\"'])\d+(\.\d+)?m Wind Speed \(m/s\)")
 TIME_COLUMNS: tuple[str, ...] = ("time", "timestamp", "datetime", "utc", "Timestamp", "Time")
 
 
@@ -38,7 +39,7 @@ def sniff_lidar_in_log(head: str, path: Path) -> bool:
 def _separator(first_line: str) -> str:
     counts = {sep: first_line.count(sep) for sep in (",", "\t", ";")}
     sep = max(counts, key=counts.get)
-    return sep if counts[sep] else r"\s+"
+    return sep if counts[sep] else " "
 
 
 def _times(frame: pd.DataFrame, source: str) -> pd.DatetimeIndex:
@@ -90,7 +91,8 @@ def read_lidar_in_log(
     text, source = read_text(path_or_buffer, encoding="utf-8")
     source = source or "<flight-log CSV>"
     first = text.lstrip("\ufeff").split("\n", 1)[0]
-    names = [n.strip() for n in re.split(_separator(first), first.strip())]
+    sep = _separator(first)
+    names = [n.strip() for n in next(csv.reader([first.strip()], delimiter=sep))]
     wanted = {
         n
         for n in names
@@ -98,8 +100,8 @@ def read_lidar_in_log(
     }
     frame = pd.read_csv(
         io.StringIO(text),
-        sep=_separator(first),
-        engine="python" if _separator(first) == r"\s+" else "c",
+        sep=sep,
+        skipinitialspace=sep == " ",
         usecols=lambda name: str(name).strip() in wanted,
     )
     frame.columns = [str(c).strip() for c in frame.columns]

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from kitewind.data_formats.lidar import read_lidar
 from kitewind.data_formats.lidar_in_log import read_lidar_in_log
 from kitewind.exceptions import MissingColumnError
 
@@ -33,3 +34,19 @@ def test_explicit_period_and_missing_columns(tmp_path: Path) -> None:
     path.write_text("time,kite_height\n1,2\n")
     with pytest.raises(MissingColumnError):
         read_lidar_in_log(path)
+
+
+def test_space_separated_quoted_header_and_date_columns(tmp_path: Path) -> None:
+    src = pd.read_csv(EDGE / "lidar_in_log.csv")
+    space = tmp_path / "space.csv"
+    src.to_csv(space, sep=" ", index=False)  # names with spaces come out quoted
+    p = read_lidar(space)
+    assert p.format == "lidar_in_log"
+    np.testing.assert_allclose(p.variable("wind_speed")[100.0], [6.0, 6.5, 7.0])
+    stamps = pd.to_datetime(src.pop("time"), unit="s", utc=True)
+    src.insert(0, "date", stamps.dt.strftime("%Y-%m-%d"))
+    src.insert(1, "time_of_day", stamps.dt.strftime("%H:%M:%S.%f"))
+    dated = tmp_path / "dated.csv"
+    src.to_csv(dated, index=False)
+    q = read_lidar_in_log(dated)
+    assert (q.interval_start == p.interval_start).all()
