@@ -1,0 +1,86 @@
+"""``kitewind simulate``: fly a synthetic scenario and write its log, truth and lidar file."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import handle_errors, progress_bar
+
+
+@handle_errors
+def command(
+    output: Annotated[Path, typer.Argument(help="Flight log to write (.mcap).",
+                                           show_default=False)],
+    scenario: Annotated[str, typer.Option(help="steady, step, shear, day or a YAML "
+                                               "scenario file.")] = "steady",
+    fidelity: Annotated[str, typer.Option(help="rigid (rigid-body kite, three discretised "
+                                               "tethers, drums) or point (point-mass "
+                                               "model).")] = "rigid",
+    duration: Annotated[float | None, typer.Option(help="Simulated time [s]; default: the "
+                                                        "scenario's.")] = None,
+    wind_speed: Annotated[float | None, typer.Option(help="Initial wind speed at the "
+                                                          "reference height [m/s].")] = None,
+    wind_direction: Annotated[float | None, typer.Option(
+        help="Initial wind direction [deg, FROM, clockwise from north].")] = None,
+    turbulence: Annotated[float | None, typer.Option(help="Turbulence intensity [-], "
+                                                          "e.g. 0.05.")] = None,
+    shear_exponent: Annotated[float | None, typer.Option(help="Power-law shear exponent "
+                                                              "[-].")] = None,
+    site_heading: Annotated[float | None, typer.Option(
+        help="True-north azimuth of the ground frame's +x axis [deg].")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of turbulence and sensor noise.")] = 0,
+    truth: Annotated[Path | None, typer.Option(help="Also write the truth table "
+                                                    "(.parquet).")] = None,
+    lidar: Annotated[Path | None, typer.Option(help="Also write a WINDCUBE v2 ten-minute "
+                                                    "file (.sta); needs >= 10 min.")] = None,
+) -> None:
+    """Simulate a pumping-kite flight and write a kitewind MCAP log.
+
+    The truth table holds the true kite position [m], velocity [m/s], the wind at the kite
+    [m/s, rad FROM clockwise from north], its turbulence-free mean, tether tension [N] and
+    the controller phase.
+    """
+    from ..data_formats.mcap_log import write_mcap
+    from ..exceptions import ConfigurationError
+    from ..simulation.api import simulate
+    from ..simulation.lidar import write_sta
+
+    if output.suffix.lower() != ".mcap":
+        raise ConfigurationError(f"the log is written as MCAP; give a .mcap path, not "
+                                 f"{output.name!r}")
+    if truth is not None and truth.suffix.lower() != ".parquet":
+        raise ConfigurationError(f"--truth writes Parquet; give a .parquet path, not "
+                                 f"{truth.name!r}")
+    with progress_bar("simulating") as progress:
+        sim = simulate(
+            scenario, fidelity=fidelity, duration=duration, seed=seed, progress=progress,
+            wind_speed=wind_speed,
+            wind_direction=None if wind_direction is None else math.radians(wind_direction),
+            turbulence=turbulence, shear_exponent=shear_exponent,
+            site_heading=None if site_heading is None else math.radians(site_heading),
+            lidar=lidar is not None)
+    write_mcap(sim.log, output)
+    written = {"log": str(output)}
+    if truth is not None:
+        frame = sim.truth.copy()
+        frame["phase"] = frame["phase"].astype(str)
+        frame.to_parquet(truth)
+        written["truth"] = str(truth)
+    if lidar is not None and sim.lidar_text is not None:
+        write_sta(sim.lidar_text, lidar)
+        written["lidar"] = str(lidar)
+    raw = sim.raw
+    typer.echo(json.dumps({
+        **written, "scenario": sim.scenario.name, "fidelity": fidelity,
+        "duration_s": float((raw.index[-1] - raw.index[0]).total_seconds()),
+        "samples": len(raw),
+        "mean_wind_speed_at_kite": round(float(raw["wind_speed"].mean()), 2),
+        "mean_tether_force": round(float(raw["tether_force"].mean()), 1),
+        "mean_power_w": round(float((raw["tether_force"]
+                                     * raw["tether_reelout_speed"]).mean()), 1),
+    }, indent=2))
