@@ -174,7 +174,7 @@ def _iso(frame: pd.DataFrame) -> pd.DataFrame:
 
 def build_report(
     estimate: PathLike | pd.DataFrame,
-    lidar: PathLike | LidarProfile | Sequence[PathLike | LidarProfile],
+    lidar_paths: PathLike | LidarProfile | Sequence[PathLike | LidarProfile],
     *,
     html: PathLike | None = None,
     pdf: PathLike | None = None,
@@ -194,7 +194,7 @@ def build_report(
     estimate : path or DataFrame
         Estimator results table (Parquet/CSV with ``<name>.json`` summary beside it), or the
         table itself.
-    lidar : path, LidarProfile or sequence of them
+    lidar_paths : path, LidarProfile or sequence of them
         Lidar files of one instrument (consecutive files are joined).
     html, pdf, json, csv : path, optional
         Outputs: self-contained HTML report, PDF report, KPI JSON, ten-minute window CSV (the
@@ -237,7 +237,11 @@ def build_report(
                 inputs.append(InputFile.from_path("estimate summary", summary_path))
         info = {**file_summary, **(summary or {})}
         report(1, total)
-        items = [lidar] if isinstance(lidar, (str, os.PathLike, LidarProfile)) else list(lidar)
+        items = (
+            [lidar_paths]
+            if isinstance(lidar_paths, (str, os.PathLike, LidarProfile))
+            else list(lidar_paths)
+        )
         if not items:
             raise FormatError("no lidar file given")
         profiles = []
