@@ -191,13 +191,21 @@ def build_timeline(
         idx_all = np.rint(offset).astype(np.int64)
         inside = (idx_all >= 0) & (idx_all < n)
         dist_all = np.abs(offset - idx_all)
+        del offset
+        # fast path: every sample on its own tick inside the clock (a regular stream)
+        distinct = bool(inside.all()) and (len(t) < 2 or bool(np.all(np.diff(idx_all) > 0)))
         for c, key in cols:
             column = frame[c].to_numpy()
             if order is not None:
                 column = column[order]
             streams[key] = stream
             if column.dtype.kind in "fiub":
-                v = column.astype(np.float64)
+                v = np.asarray(column, dtype=np.float64)
+                if distinct:
+                    out = np.full(n, np.nan)
+                    out[idx_all] = v  # NaN samples stay NaN: same as no sample
+                    values[key] = out
+                    continue
                 ok = inside & np.isfinite(v)
                 values[key] = _nearest(idx_all[ok], dist_all[ok], v[ok], n)
             else:
