@@ -137,7 +137,7 @@ __all__ = [
     "Z_GPS_POSITION", "Z_GPS_VELOCITY", "Z_LENGTH", "Z_REELOUT_SPEED",
     "AerodynamicForces", "aerodynamic_force", "constrain", "fx", "fx_hx_into", "fx_into", "hx",
     "hx_into",
-    "input_vector", "kite_acceleration", "model_acceleration", "pack_parameters",
+    "input_matrix", "input_vector", "kite_acceleration", "model_acceleration", "pack_parameters",
     "state_vector", "tether_tension",
 ]
 
@@ -609,6 +609,86 @@ def input_vector(*, steering: float = 0.0, length: float = math.nan,
     u[U_REELOUT_ACCELERATION] = reelout_acceleration
     u[U_TORQUE] = torque
     u[U_MODE] = MODE_TORQUE if mode == "torque" else MODE_REEL_SPEED
+    return u
+
+
+def input_matrix(*, steering: np.ndarray, length: np.ndarray | None = None,
+                 reelout_speed: np.ndarray | None = None,
+                 reelout_acceleration: np.ndarray | None = None,
+                 torque: np.ndarray | None = None, mode: str = "reel-speed",
+                 dt: float | None = None, smoothing: float = 0.5) -> np.ndarray:
+    """Input rows ``u[k]`` (``(k, NU)``) for a whole log on the filter clock.
+
+    Parameters
+    ----------
+    steering : array (k,)
+        Steering input; NaN (missing) becomes 0. [-]
+    length, reelout_speed : array (k,), optional
+        Tether length and reel-out speed; NaN marks a missing sample (the step then skips
+        the projection). Required in reel-speed mode. [m], [m/s]
+    reelout_acceleration : array (k,), optional
+        ``d2L/dt2``; by default the derivative of ``reelout_speed`` (central differences over
+        a centred moving average of ``smoothing`` seconds; NaN becomes 0: the term only moves
+        the tension by ``m L''``, tens of newtons). [m/s^2]
+    torque : array (k,), optional
+        Braking torque at the drum; required in torque mode. [N m]
+    mode : {"reel-speed", "torque"}
+        Winch mode written into every row.
+    dt : float, optional
+        Clock step; needed when the reel acceleration is derived. [s]
+    smoothing : float
+        Width of the moving average before differentiating the speed. [s]
+
+    Returns
+    -------
+    ndarray, shape (k, NU)
+
+    Raises
+    ------
+    ValueError
+        On an unknown mode, a missing input the mode needs, or mismatched lengths.
+    """
+    if mode not in ("reel-speed", "torque"):
+        raise ValueError(f"mode must be 'reel-speed' or 'torque', got {mode!r}")
+    steer = np.asarray(steering, dtype=float)
+    k = steer.shape[0]
+
+    def col(a: np.ndarray | None, name: str) -> np.ndarray:
+        if a is None:
+            return np.full(k, np.nan)
+        a = np.asarray(a, dtype=float)
+        if a.shape != (k,):
+            raise ValueError(f"{name} has shape {a.shape}, expected ({k},)")
+        return a
+
+    u = np.empty((k, NU))
+    u[:, U_STEERING] = np.nan_to_num(steer, nan=0.0)
+    u[:, U_LENGTH] = col(length, "length")
+    u[:, U_REELOUT_SPEED] = col(reelout_speed, "reelout_speed")
+    u[:, U_TORQUE] = col(torque, "torque")
+    if mode == "reel-speed" and (length is None or reelout_speed is None):
+        raise ValueError("reel-speed mode needs length and reelout_speed")
+    if mode == "torque" and torque is None:
+        raise ValueError("torque mode needs torque")
+    if reelout_acceleration is not None:
+        acc = col(reelout_acceleration, "reelout_acceleration")
+    elif reelout_speed is not None and k > 1:
+        if dt is None or not dt > 0:
+            raise ValueError("dt is needed to derive the reel-out acceleration")
+        speed = u[:, U_REELOUT_SPEED].copy()
+        n = max(1, int(round(smoothing / dt)))
+        if n > 1:
+            good = np.isfinite(speed)
+            kernel = np.ones(n)
+            num = np.convolve(np.where(good, speed, 0.0), kernel, mode="same")
+            den = np.convolve(good.astype(float), kernel, mode="same")
+            with np.errstate(invalid="ignore", divide="ignore"):
+                speed = np.where(den > 0, num / den, np.nan)
+        acc = np.gradient(speed, dt)
+    else:
+        acc = np.zeros(k)
+    u[:, U_REELOUT_ACCELERATION] = np.nan_to_num(acc, nan=0.0, posinf=0.0, neginf=0.0)
+    u[:, U_MODE] = MODE_TORQUE if mode == "torque" else MODE_REEL_SPEED
     return u
 
 

@@ -554,7 +554,7 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
     p = pack_parameters(system, tether_drag_weighting=tether_drag_weighting)
     cp = ctrl._vector()
     wargs = wind.kernel_args()
-    wargs_mean = tuple(0.0 if i == 12 else a for i, a in enumerate(wargs))
+    wargs_mean = wind.kernel_args(turbulence=False)
 
     # initial state: at rest at the figure-eight elevation, downwind, on min_length
     wm = wind.mean_velocity(-spin_up, ctrl.min_length * math.sin(ctrl.elevation))[0]

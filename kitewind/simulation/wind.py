@@ -42,17 +42,16 @@ distortion)::
 
 ``L`` is ``length_scale`` (the von Karman length; the longitudinal integral length scale is
 about ``0.75 L``; IEC 61400-1 uses ``L = 3.5 * 42 m = 147 m`` above 60 m). The box is scaled
-so that the *expected* variance of each component over the discrete grid is
-``(ratio_i * I * U)**2`` at a uniformly random point of the trilinearly interpolated field
-(interpolation damps the modes near the grid scale; the scaling compensates, so grid nodes
-carry slightly more variance than points between them), with ``I = turbulence_intensity``
-and component ratios ``turbulence_ratios`` (default ``(1, 0.8, 0.5)`` as in IEC 61400-1
-for u, v, w), so a
-realised field differs from the request by sampling error only. The box is advected by the
-mean reference wind, ``u'(p, t) = box(p - D(t))`` with ``D(t) = int_0^t w_r(t') dt'``, and is
-laid out along the initial wind direction. The box's three components are read as
-(along the local mean wind, lateral to the left, vertical) and scaled by the local mean speed,
-so the intensity is the same at every height. Interpolation is trilinear and periodic.
+so that the *expected* variance of each component is ``(ratio_i * I * U)**2`` at a uniformly
+random point of the trilinearly interpolated field (interpolation damps the modes near the
+grid scale; the scaling compensates, so grid nodes carry slightly more variance than points
+between them), with ``I = turbulence_intensity`` and component ratios ``turbulence_ratios``
+(default ``(1, 0.8, 0.5)`` as in IEC 61400-1 for u, v, w). A realised field therefore
+differs from the request by sampling error only. The box is advected by the mean reference
+wind, ``u'(p, t) = box(p - D(t))`` with ``D(t) = int_0^t w_r(t') dt'``, and is laid out
+along the initial wind direction. Its three components are read as (along the local mean
+wind, lateral to the left, vertical) and scaled by the local mean speed, so the intensity is
+the same at every height. Interpolation is trilinear and periodic.
 
 The box costs ``3 * nx * ny * nz * 4`` bytes (38 MB for the default 2048 x 48 x 32) and about
 a second to build; it is built lazily on first use and cached on the instance. With
@@ -304,8 +303,13 @@ class WindField:
                                self.turbulence_ratios, self.seed)
 
     # ------------------------------------------------------------------ kernels
-    def kernel_args(self) -> tuple:
+    def kernel_args(self, *, turbulence: bool = True) -> tuple:
         """Arguments for :func:`velocity_kernel` (arrays and scalars, numba-friendly).
+
+        Parameters
+        ----------
+        turbulence : bool
+            ``False`` gives the arguments of the turbulence-free mean wind.
 
         Use inside a compiled loop::
 
@@ -313,13 +317,14 @@ class WindField:
             wx, wy, wz = velocity_kernel(t, px, py, pz, *args)
         """
         kt, ks, kd, disp = self._knots
-        box = self.turbulence_box
+        box = self.turbulence_box if turbulence else np.zeros((3, 2, 2, 2), dtype=np.float32)
         u0 = wind_vector(1.0, self.direction, x_axis_azimuth=self.x_axis_azimuth)
         return (
             kt, ks, kd, np.ascontiguousarray(disp[:, 0]), np.ascontiguousarray(disp[:, 1]),
             float(self.x_axis_azimuth), float(self.reference_height), _SHEAR_CODES[self.shear],
             float(self.shear_exponent), float(self.roughness_length), float(self.veer),
-            float(self.minimum_height), float(self.turbulence_intensity), box,
+            float(self.minimum_height),
+            float(self.turbulence_intensity) if turbulence else 0.0, box,
             float(self.grid_spacing[0]), float(self.grid_spacing[1]), float(self.grid_spacing[2]),
             float(u0[0]), float(u0[1]),
         )
@@ -368,9 +373,8 @@ class WindField:
         pos = np.zeros((h.size, 3))
         pos[:, 2] = h.ravel()
         out = np.empty((h.size, 3))
-        args = list(self.kernel_args())
-        args[12] = 0.0  # intensity 0: mean only
-        _velocity_many(np.ascontiguousarray(times.ravel()), pos, out, *args)
+        _velocity_many(np.ascontiguousarray(times.ravel()), pos, out,
+                       *self.kernel_args(turbulence=False))
         return out
 
     def speed_direction(self, vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -381,3 +381,38 @@ def test_fused_step_and_measurement_equal_separate_calls(mode):
     fx_hx_into(q, u, P, 0.01, out, z)
     np.testing.assert_array_equal(out, fx(q, u, P, 0.01))
     np.testing.assert_allclose(z, hx(fx(q, u, P, 0.01), u, P), rtol=1e-14, atol=1e-12)
+
+
+def test_input_matrix_layout_and_derived_reel_acceleration():
+    from kitewind.model import (
+        MODE_REEL_SPEED,
+        MODE_TORQUE,
+        U_LENGTH,
+        U_MODE,
+        U_REELOUT_ACCELERATION,
+        U_REELOUT_SPEED,
+        U_STEERING,
+        U_TORQUE,
+        input_matrix,
+    )
+
+    dt = 0.01
+    t = np.arange(0, 20, dt)
+    speed = 2.0 * np.sin(0.5 * t)
+    length = 200 - 4.0 * np.cos(0.5 * t)
+    steer = np.where(t < 1, np.nan, 0.2)
+    u = input_matrix(steering=steer, length=length, reelout_speed=speed, dt=dt)
+    assert u.shape == (t.size, NU)
+    assert np.all(u[:, U_MODE] == MODE_REEL_SPEED)
+    np.testing.assert_array_equal(u[:, U_LENGTH], length)
+    np.testing.assert_array_equal(u[:, U_REELOUT_SPEED], speed)
+    assert u[0, U_STEERING] == 0.0 and u[-1, U_STEERING] == 0.2
+    inner = slice(100, -100)
+    np.testing.assert_allclose(u[inner, U_REELOUT_ACCELERATION], np.cos(0.5 * t[inner]),
+                               atol=0.01)
+    ut = input_matrix(steering=steer, torque=np.full(t.size, 500.0), mode="torque")
+    assert np.all(ut[:, U_MODE] == MODE_TORQUE) and np.all(ut[:, U_TORQUE] == 500.0)
+    with pytest.raises(ValueError):
+        input_matrix(steering=steer, mode="torque")
+    with pytest.raises(ValueError):
+        input_matrix(steering=steer, length=length, reelout_speed=speed)  # no dt
