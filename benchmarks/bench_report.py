@@ -35,28 +35,42 @@ def main(hours: float = 10.0, rate: float = 100.0) -> None:
         values[("availability", h)] = np.full(n_windows, 100.0)
     profile = build_profile(values, stamps=ends, labelling="end", format="bench", source="bench")
     n = int(hours * 3600 * rate)
-    time_ = pd.date_range(ends[0] - pd.Timedelta("10min"), periods=n, freq=pd.Timedelta(seconds=1 / rate))
+    time_ = pd.date_range(
+        ends[0] - pd.Timedelta("10min"), periods=n, freq=pd.Timedelta(seconds=1 / rate)
+    )
     s = np.arange(n) / rate
     height = 150 + 60 * np.sin(2 * np.pi * s / 80)
-    estimate = pd.DataFrame({
-        "time": time_, "height": height,
-        "wind_speed": 7 + rng.standard_normal(n), "wind_direction": np.mod(250 + 5 * rng.standard_normal(n), 360),
-        "converged": True,
-    })
+    estimate = pd.DataFrame(
+        {
+            "time": time_,
+            "height": height,
+            "wind_speed": 7 + rng.standard_normal(n),
+            "wind_direction": np.mod(250 + 5 * rng.standard_normal(n), 360),
+            "converged": True,
+        }
+    )
     t0 = time.perf_counter()
     compare(estimate, profile)
     t_compare = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
         t0 = time.perf_counter()
-        build_report(estimate, profile, html=out / "r.html", pdf=out / "r.pdf", json=out / "k.json",
-                     csv=out / "w.csv")
+        build_report(
+            estimate,
+            profile,
+            html=out / "r.html",
+            pdf=out / "r.pdf",
+            json=out / "k.json",
+            csv=out / "w.csv",
+        )
         t_report = time.perf_counter() - t0
         size = (out / "r.html").stat().st_size
     rss = psutil.Process().memory_info().rss / 2**20
     print(f"{hours:g} h at {rate:g} Hz = {n} rows, {n_windows} windows, {len(heights)} heights")
-    print(f"compare: {t_compare:.2f} s; build_report (HTML+PDF+JSON+CSV): {t_report:.2f} s; "
-          f"HTML {size / 1024:.0f} KiB; RSS {rss:.0f} MiB")
+    print(
+        f"compare: {t_compare:.2f} s; build_report (HTML+PDF+JSON+CSV): {t_report:.2f} s; "
+        f"HTML {size / 1024:.0f} KiB; RSS {rss:.0f} MiB"
+    )
 
 
 if __name__ == "__main__":
