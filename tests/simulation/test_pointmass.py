@@ -118,7 +118,10 @@ def test_raw_is_consistent_with_the_model(runs):
 
 def test_same_seed_identical_output():
     wind = _wind(8.0)
-    a = simulate_pointmass(duration=60.0, wind=wind, system=SYSTEM, site=SITE, seed=4)
+    calls = []
+    a = simulate_pointmass(duration=60.0, wind=wind, system=SYSTEM, site=SITE, seed=4,
+                           progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (6001, 6001)  # once per simulated minute, ends at total
     b = simulate_pointmass(duration=60.0, wind=wind, system=SYSTEM, site=SITE, seed=4)
     pd.testing.assert_frame_equal(a.raw, b.raw)
     pd.testing.assert_frame_equal(a.truth, b.truth)
