@@ -84,15 +84,15 @@ def align_truth(result: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:
     missing = [c for c in _TRUTH_REQUIRED if c not in truth.columns]
     if missing:
         raise FormatError(f"truth table lacks column(s) {missing}")
-    t_res = _times(result)
-    t_tru = _times(truth)
+    t_res = times_of(result)
+    t_tru = times_of(truth)
     x_res = (t_res - t_tru[0]).total_seconds().to_numpy()
     x_tru = (t_tru - t_tru[0]).total_seconds().to_numpy()
     if x_res[-1] < x_tru[0] or x_res[0] > x_tru[-1]:
         raise FormatError("estimate and truth do not overlap in time")
     out = {}
     for col in truth.columns:
-        if col == "time" or not np.issubdtype(truth[col].dtype, np.number):
+        if col == "time" or not pd.api.types.is_numeric_dtype(truth[col].dtype):
             continue
         vals = truth[col].to_numpy(dtype=float)
         if col.startswith("wind_direction"):
@@ -105,7 +105,8 @@ def align_truth(result: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out, index=t_res)
 
 
-def _times(frame: pd.DataFrame) -> pd.DatetimeIndex:
+def times_of(frame: pd.DataFrame) -> pd.DatetimeIndex:
+    """UTC times of a table: its ``time`` column, else its index."""
     if "time" in frame.columns:
         t = pd.DatetimeIndex(frame["time"])
     else:
@@ -162,7 +163,7 @@ def detect_changes(truth: pd.DataFrame, *, speed_jump: float = 1.0,
     """
     if "wind_speed_mean" not in truth.columns:
         return []
-    t = _times(truth)
+    t = times_of(truth)
     secs = (t - t[0]).total_seconds().to_numpy()
     speed = truth["wind_speed_mean"].to_numpy(dtype=float)
     if "wind_direction_mean" in truth.columns:

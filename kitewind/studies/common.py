@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..estimation.evaluation import align_truth, wrap_degrees
+from ..estimation.evaluation import align_truth, times_of, wrap_degrees
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -51,7 +51,7 @@ def error_series(frame: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:
     ``velocity_error`` norms [m], [m/s]; ``seconds`` since the truth's start.
     """
     aligned = align_truth(frame, truth)
-    t0 = pd.Timestamp(truth["time"].iloc[0]) if "time" in truth.columns else truth.index[0]
+    t0 = times_of(truth)[0]
     out = pd.DataFrame(index=aligned.index)
     out["seconds"] = (aligned.index - t0).total_seconds()
     est_s = frame["wind_speed"].to_numpy(float)

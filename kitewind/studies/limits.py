@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
+from ..estimation.evaluation import times_of
 from .common import (
     SETUPS,
     ProgressCallback,
@@ -29,8 +29,8 @@ def _limits_case(*, wind_speed: float, setups: tuple[str, ...], fidelity: str, d
     sim = simulate("steady", fidelity=fidelity, duration=duration, seed=seed,
                    wind_speed=wind_speed)
     truth = sim.truth
-    t0 = pd.Timestamp(truth["time"].iloc[0])
-    secs = (pd.DatetimeIndex(truth["time"]) - t0).total_seconds().to_numpy()
+    times = times_of(truth)
+    secs = (times - times[0]).total_seconds().to_numpy()
     length_col = "tether_length" if "tether_length" in truth else None
     cycles = (cycle_bounds(secs, truth[length_col].to_numpy(float)) if length_col else [])
     out: dict[str, Any] = {"wind_speed": wind_speed, "cycles": cycles, "setups": {}}

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..estimation.evaluation import times_of
 from .common import SETUPS, ProgressCallback, error_series, markdown_table, run_cases, write_json
 
 #: The paper's times to reach a speed error < 0.5 m/s and a direction error < 5 deg after
@@ -79,7 +80,7 @@ def run_step_study(out_dir: str | Path, *, quick: bool = False, workers: int = 1
     sim = simulate("step", fidelity=fidelity, duration=duration, seed=seed)
     if progress:
         progress(1, total)
-    t0 = pd.Timestamp(sim.truth["time"].iloc[0])
+    t0 = times_of(sim.truth)[0]
     change = t0 + pd.Timedelta(seconds=300)
     cases = [dict(log=sim.log, truth=sim.truth, setup=s, change=change, rate=rate)
              for s in setups]
