@@ -7,6 +7,10 @@ measurements, on a 14-state kite-like toy model (and on the real kite model when
 compiled model in the same run; and, with ``--rss``, the peak resident memory of smoothing a
 10-hour 100 Hz log (3.6 M steps) in a fresh process.
 
+Times are CPU seconds of the process (``time.process_time``), medians over ``--repeat`` runs,
+so that other jobs on the shared cores do not inflate them; the ``--rss`` run reports wall
+time.
+
 Usage::
 
     python benchmarks/bench_filter.py [--steps 20000] [--repeat 5] [--filterpy-steps 1000]
@@ -150,19 +154,21 @@ def make_problem(N: int, seed: int = 0) -> dict:
 
 
 def time_call(fn, repeat: int) -> list[float]:
+    """CPU seconds of this process per call (robust to other jobs on the shared cores)."""
     out = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        out.append(time.perf_counter() - t0)
+        out.append(time.process_time() - t0)
     return out
 
 
-def bench_estimator(fx, hx, prob: dict, repeat: int) -> dict:
+def bench_estimator(fx, hx, prob: dict, repeat: int, **extra) -> dict:
     from kitewind.estimation.smoother import run_smoother
     from kitewind.estimation.srukf import run_filter
 
     N = prob["z"].shape[0]
+    prob = {**prob, **extra}
     short = {**prob, "u": prob["u"][:200], "z": prob["z"][:200]}
     run_filter(fx, hx, **short)  # compile / load cache
     run_smoother(fx, hx, **short)
@@ -204,7 +210,7 @@ def bench_filterpy(fx, hx, prob: dict, steps: int) -> dict:
     ukf.Q = prob["Qs"] @ prob["Qs"].T
     ukf.R = np.diag(prob["Rs"] ** 2)
     done, error = 0, None
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         for k in range(steps):
             k_box[0] = k
@@ -213,14 +219,14 @@ def bench_filterpy(fx, hx, prob: dict, steps: int) -> dict:
             done += 1
     except Exception as exc:  # noqa: BLE001 - filterpy fails with LinAlgError on this model
         error = f"{type(exc).__name__} at step {done}: {str(exc)[:80]}"
-    dt_total = time.perf_counter() - t0
+    dt_total = time.process_time() - t0
     return dict(steps=done, filter_us=dt_total / max(done, 1) * 1e6, error=error)
 
 
 def rss_child(N: int, keep_smoothed: bool) -> None:
-    from kitewind.estimation.smoother import run_smoother
-
     import psutil
+
+    from kitewind.estimation.smoother import run_smoother
 
     prob = make_problem(N)
     after_data = psutil.Process().memory_info().rss / 2**20
@@ -321,11 +327,17 @@ def main() -> None:
     print(json.dumps(report, indent=1))
     kite = kite_problem(args.steps)
     if kite is not None:
+        import kitewind.model as km
+
         fx, hx, kprob = kite
         kours = bench_estimator(fx, hx, kprob, args.repeat)
+        kinto = bench_estimator(fx, hx, kprob, args.repeat, fx_into=km.fx_into,
+                                hx_into=km.hx_into)
         kfp = bench_filterpy(fx, hx, kprob, args.filterpy_steps)
-        print(json.dumps(dict(model="kitewind.model", ours=kours, filterpy=kfp,
-                              speedup_filter=kfp["filter_us"] / kours["filter_us"]), indent=1))
+        print(json.dumps(dict(model="kitewind.model", ours=kours, ours_into=kinto, filterpy=kfp,
+                              speedup_filter=kfp["filter_us"] / kours["filter_us"],
+                              speedup_filter_into=kfp["filter_us"] / kinto["filter_us"]),
+                         indent=1))
 
 
 if __name__ == "__main__":

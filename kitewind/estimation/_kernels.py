@@ -5,16 +5,24 @@ Private: the public entry points are :func:`kitewind.estimation.srukf.run_filter
 numba first-class functions (``FunctionType``) so that the compiled loops can be cached on disk
 (``cache=True``) independently of which model is plugged in.
 
-Pre-array layouts (``n`` states, ``mu`` used measurements, ``sw = √Wm``, ``sc = √(β - α²)``,
-``d_i = Y_i - Y_0`` the sigma-point deviations from the first point, ``d̄ = Wm Σ d_i``)::
+All dense kernels live in this one file on purpose: numba's on-disk cache only notices edits
+to the source file of the function it compiled, so a helper in another file could change
+without invalidating the cached filter loop.
 
-    time update   (n × 3n+1):      [ sw·d_1 … sw·d_2n | sc·d̄ | Qs ]            → S⁻
-    measurement   (mu+n × 2n+1+mu): [ sw·dz_i | sc·dz̄ | diag(Rs) ]             → [L11 0  ]
-                                    [ sw·dx_i |  0    |    0     ]                [L21 L22]
-    smoother      (2n × 3n+1):     [ sw·dx̂_i | sc·dx̂̄ | Qs ]                     → [L11 0  ]
-                                    [ sw·dx_i |  0     |  0 ]                      [L21 L22]
+Pre-arrays (``n`` states, ``mu`` used measurements, ``sw = √Wm``, ``sc = √(β - α²)``,
+``d_i = Y_i - Y_0`` the sigma-point deviations from the first point, ``d̄ = Wm Σ d_i``). The
+columns of each ``+``/``-`` point pair are combined orthogonally,
+``[p, q] → [(p + q)/√2, (p - q)/√2]``, giving ``E = sw (d⁺ + d⁻)/√2`` and
+``F = sw (d⁺ - d⁻)/√2``; the deviations ``±γ S[:, i]`` of the points drawn from a factor ``S``
+then become ``[0 | √2 sw γ S] = [0 | S]``, which leaves known zeros that
+:func:`tria_split` skips::
 
-``dx_i = ±γ S[:, i]`` are the deviations of the points drawn from the factor being updated.
+    time update:  tria([Qs | sw d_1 … sw d_2n | sc d̄])                    → S⁻
+    measurement:  T = tria([diag Rs | E_z | sc dz̄])
+                  tria([[T, F_z], [0, S⁻]])        → [[L11, 0], [L21, L22]]
+    smoother:     T = tria([Qs | E | sc d̄])
+                  tria([[T, F], [0, S_f]])         → [[L11, 0], [L21, L22]]
+                  S_s = tria([L22 | L21 L11⁻¹ S_s'])
 """
 
 from __future__ import annotations
@@ -24,8 +32,197 @@ import math
 import numpy as np
 from numba import njit
 
-from ._linalg import FASTMATH, all_finite, row_norms, solve_lower_mat, solve_lower_vec, tria_split
-from .sigma_points import merwe_sigma_points
+# Reassociation lets LLVM vectorise the dot products; ``nnan``/``ninf`` are deliberately NOT
+# enabled so that the finiteness checks that keep NaN out of the filter are not optimised away.
+FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
+
+# ---------------------------------------------------------------- dense kernels
+
+@njit(cache=True, fastmath=FASTMATH)
+def tria_split(A: np.ndarray, r: int, c: int, r1: int,
+               v: np.ndarray) -> None:  # pragma: no cover
+    """Triangularise the leading ``r × c`` block of ``A`` in place (an LQ decomposition).
+
+    On exit ``A[:r, :r]`` holds the lower-triangular ``L`` with non-negative diagonal and
+    ``L Lᵀ = A₀ A₀ᵀ`` (``A₀`` the input block); ``A[:r, r:c]`` is zero. This is the triangular
+    factor of a QR of ``A₀ᵀ`` (``Q`` is never formed). Only orthogonal transformations of the
+    pre-array are applied, so the result is a square root of a positive semidefinite matrix
+    by construction: there is no downdate.
+
+    Structure: the first ``r1`` columns of the first ``r1`` rows must already be lower
+    triangular (``A[k, k+1:r1] == 0`` for ``k < r1``, for example a diagonal ``Rs`` block or a
+    triangular ``Qs``). Row ``k < r1`` is then reflected over column ``k`` and columns
+    ``r1..c-1`` only, which saves the work on the known zeros. ``r1 = 0`` is a plain LQ.
+
+    Parameters
+    ----------
+    A : ndarray, shape (≥ r, ≥ c), C-ordered
+        Pre-array, overwritten.
+    r, c : int
+        Rows and columns of the block, ``c ≥ r``.
+    r1 : int
+        Number of leading rows/columns with the triangular structure above, ``0 ≤ r1 ≤ r``.
+    v : ndarray, shape (≥ c,)
+        Work vector.
+    """
+    for k in range(r):
+        ak = A[k]
+        j0 = r1 if k < r1 else k + 1
+        a0 = ak[k]
+        tail = 0.0
+        for j in range(j0, c):
+            tail += ak[j] * ak[j]
+        if not (tail > 0.0):
+            if tail != tail:  # NaN: poison the block so the caller's finiteness check fires
+                ak[k] = np.nan
+            continue
+        s = tail + a0 * a0
+        nrm = math.sqrt(s)
+        alpha = -nrm if a0 >= 0.0 else nrm
+        v0 = a0 - alpha
+        beta = 2.0 / (tail + v0 * v0)
+        # apply the reflection to the rows below, four at a time (instruction-level
+        # parallelism on these short rows), then the remainder
+        i = k + 1
+        while i + 3 < r:
+            a1 = A[i]
+            a2 = A[i + 1]
+            a3 = A[i + 2]
+            a4 = A[i + 3]
+            d1 = a1[k] * v0
+            d2 = a2[k] * v0
+            d3 = a3[k] * v0
+            d4 = a4[k] * v0
+            for j in range(j0, c):
+                w = ak[j]
+                d1 += a1[j] * w
+                d2 += a2[j] * w
+                d3 += a3[j] * w
+                d4 += a4[j] * w
+            d1 *= beta
+            d2 *= beta
+            d3 *= beta
+            d4 *= beta
+            a1[k] -= d1 * v0
+            a2[k] -= d2 * v0
+            a3[k] -= d3 * v0
+            a4[k] -= d4 * v0
+            for j in range(j0, c):
+                w = ak[j]
+                a1[j] -= d1 * w
+                a2[j] -= d2 * w
+                a3[j] -= d3 * w
+                a4[j] -= d4 * w
+            i += 4
+        while i < r:
+            ai = A[i]
+            d = ai[k] * v0
+            for j in range(j0, c):
+                d += ai[j] * ak[j]
+            d *= beta
+            ai[k] -= d * v0
+            for j in range(j0, c):
+                ai[j] -= d * ak[j]
+            i += 1
+        ak[k] = alpha
+        for j in range(j0, c):
+            ak[j] = 0.0
+    for k in range(r):
+        if A[k, k] < 0.0:
+            for i in range(k, r):
+                A[i, k] = -A[i, k]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def tria(A: np.ndarray, r: int, c: int, v: np.ndarray) -> None:  # pragma: no cover
+    """Plain LQ triangularisation of ``A[:r, :c]`` (:func:`tria_split` with ``r1 = 0``)."""
+    tria_split(A, r, c, 0, v)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def solve_lower_vec(L: np.ndarray, r0: int, c0: int, n: int,
+                    b: np.ndarray) -> None:  # pragma: no cover
+    """Solve ``L y = b`` in place for the lower-triangular block ``L[r0:r0+n, c0:c0+n]``.
+
+    A zero (or non-positive) pivot marks a direction without information (for example a
+    parameter frozen with zero variance); its component is set to zero, which is the
+    minimum-norm choice when the matching off-diagonal entries vanish too.
+    """
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= L[r0 + i, c0 + j] * b[j]
+        d = L[r0 + i, c0 + i]
+        b[i] = s / d if d > 0.0 else 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def solve_lower_mat(L: np.ndarray, r0: int, c0: int, n: int, B: np.ndarray,
+                    ncols: int) -> None:  # pragma: no cover
+    """Solve ``L Y = B`` in place for ``ncols`` columns of ``B`` (see :func:`solve_lower_vec`)."""
+    for i in range(n):
+        d = L[r0 + i, c0 + i]
+        for j in range(i):
+            lij = L[r0 + i, c0 + j]
+            if lij != 0.0:
+                for q in range(ncols):
+                    B[i, q] -= lij * B[j, q]
+        if d > 0.0:
+            inv = 1.0 / d
+            for q in range(ncols):
+                B[i, q] *= inv
+        else:
+            for q in range(ncols):
+                B[i, q] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def row_norms(S: np.ndarray, n: int, out: np.ndarray) -> None:  # pragma: no cover
+    """Standard deviations ``out[a] = √(Σ_b S[a, b]²)`` (``P = S Sᵀ``)."""
+    for a in range(n):
+        s = 0.0
+        for b in range(n):
+            s += S[a, b] * S[a, b]
+        out[a] = math.sqrt(s)
+
+
+@njit(cache=True)
+def all_finite(A: np.ndarray, r: int, c: int) -> bool:  # pragma: no cover
+    """True if the leading ``r × c`` block of ``A`` holds only finite numbers."""
+    for i in range(r):
+        for j in range(c):
+            if not np.isfinite(A[i, j]):
+                return False
+    return True
+
+
+@njit(cache=True)
+def merwe_sigma_points(x: np.ndarray, S: np.ndarray, gamma: float,
+                       out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Write the ``2n + 1`` sigma points ``x, x + γ S[:, i], x - γ S[:, i]`` into ``out``.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Mean.
+    S : ndarray, shape (n, n)
+        Any square root of the covariance, ``P = S Sᵀ`` (the filter uses lower-triangular).
+    gamma : float
+        Spread ``γ``.
+    out : ndarray, shape (2n + 1, n)
+        Output; row ``0`` is ``x``, rows ``1..n`` the plus points, ``n+1..2n`` the minus points.
+    """
+    n = x.shape[0]
+    for a in range(n):
+        out[0, a] = x[a]
+    for i in range(n):
+        for a in range(n):
+            g = gamma * S[a, i]
+            out[1 + i, a] = x[a] + g
+            out[1 + n + i, a] = x[a] - g
+
+
+# ---------------------------------------------------------------- filter kernels
 
 # stats[] slots
 SKIPPED_UPDATES = 0      # measurement updates dropped for a non-finite result

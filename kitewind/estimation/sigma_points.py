@@ -22,10 +22,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numpy as np
-from numba import njit
-
 from ..exceptions import ConfigurationError
+from ._kernels import merwe_sigma_points
 
 __all__ = ["SigmaWeights", "merwe_weights", "merwe_sigma_points"]
 
@@ -100,29 +98,3 @@ def merwe_weights(n: int, *, alpha: float = 0.01, beta: float = 2.0,
     wm0 = lam / (n + lam)
     return SigmaWeights(n=n, lam=lam, gamma=math.sqrt(n + lam), wm0=wm0,
                         wc0=wm0 + 1.0 - alpha * alpha + beta, wm=wm, c=c)
-
-
-@njit(cache=True)
-def merwe_sigma_points(x: np.ndarray, S: np.ndarray, gamma: float,
-                       out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """Write the ``2n + 1`` sigma points ``x, x + γ S[:, i], x - γ S[:, i]`` into ``out``.
-
-    Parameters
-    ----------
-    x : ndarray, shape (n,)
-        Mean.
-    S : ndarray, shape (n, n)
-        Any square root of the covariance, ``P = S Sᵀ`` (the filter uses lower-triangular).
-    gamma : float
-        Spread ``γ``.
-    out : ndarray, shape (2n + 1, n)
-        Output; row ``0`` is ``x``, rows ``1..n`` the plus points, ``n+1..2n`` the minus points.
-    """
-    n = x.shape[0]
-    for a in range(n):
-        out[0, a] = x[a]
-    for i in range(n):
-        for a in range(n):
-            g = gamma * S[a, i]
-            out[1 + i, a] = x[a] + g
-            out[1 + n + i, a] = x[a] - g
