@@ -28,8 +28,13 @@ RATE = 100.0  # [Hz]
 T0 = 1_700_000_000_000_000_000  # [ns]
 
 
-def make_log(hours: float, seed: int = 0):
-    """10 streams at 100 Hz, 29 fields, smooth signals plus noise at full float precision."""
+def make_log(hours: float, seed: int = 0, dropouts: float = 0.0):
+    """10 streams at 100 Hz, 29 fields, smooth signals plus noise at full float precision.
+
+    ``dropouts`` removes that share of samples at random from every stream but ``tether``:
+    such streams are no longer exactly on the clock, and the timeline copies them (the
+    worst case for memory).
+    """
     from kitewind.data_formats import FlightLog, load_system
     from kitewind.data_formats._streams import make_frame
 
@@ -55,8 +60,9 @@ def make_log(hours: float, seed: int = 0):
     }
     streams = {}
     for k, (stream, cols) in enumerate(layout.items()):
-        streams[stream] = make_frame(t + k * 1000, {c: sig(1.0 + j, 20.0 + j + k)
-                                                    for j, c in enumerate(cols)})
+        keep = (rng.random(n) >= dropouts) if (dropouts and stream != "tether") else slice(None)
+        streams[stream] = make_frame((t + k * 1000)[keep], {c: sig(1.0 + j, 20.0 + j + k)[keep]
+                                                            for j, c in enumerate(cols)})
     streams["flight_phase"] = make_frame(t, {
         "phase": (s // 30 % 4).astype(np.int64), "cycle": (s // 120).astype(np.int64)})
     return FlightLog(streams=streams, system=load_system("ek30"))
@@ -87,7 +93,8 @@ def read_step(path: str) -> dict:
     samples = sum(len(f) for f in log.streams.values())
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
     held = _rss()
-    return {"baseline_rss_bytes": baseline, "held_rss_bytes": held, "cpu_s": c2 - c0, "import_s": t0 - t_import, "read_s": t1 - t0, "timeline_s": t2 - t1,
+    return {"baseline_rss_bytes": baseline, "held_rss_bytes": held, "cpu_s": c2 - c0,
+            "import_s": t0 - t_import, "read_s": t1 - t0, "timeline_s": t2 - t1,
             "samples": samples, "ticks": len(timeline), "variables": len(timeline.values),
             "peak_rss_bytes": peak}
 
@@ -95,6 +102,8 @@ def read_step(path: str) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hours", type=float, default=1.0)
+    parser.add_argument("--dropouts", type=float, default=0.0,
+                        help="share of samples dropped from every stream but tether")
     parser.add_argument("--keep", type=Path, default=None, help="write the log here")
     parser.add_argument("--read-only", type=str, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -107,7 +116,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = args.keep or Path(tmp) / "bench.mcap"
         t0 = time.perf_counter()
-        log = make_log(args.hours)
+        log = make_log(args.hours, dropouts=args.dropouts)
         t1 = time.perf_counter()
         write_mcap(log, path)
         t2 = time.perf_counter()
@@ -119,7 +128,8 @@ def main() -> None:
     scale = 10.0 / args.hours
     base, peak = result["baseline_rss_bytes"], result["peak_rss_bytes"]
     total = result["read_s"] + result["timeline_s"]
-    print(f"log: {args.hours:g} h at {RATE:g} Hz, 10 streams, {result['samples']:,} samples "
+    print(f"log: {args.hours:g} h at {RATE:g} Hz, 10 streams, dropouts {args.dropouts:g}, "
+          f"{result['samples']:,} samples "
           f"(= per-sample messages), {result['variables']} variables; file {size / 1e6:.1f} MB")
     print(f"generate {t1 - t0:.1f} s, write_mcap {t2 - t1:.1f} s")
     print(f"read_log {result['read_s']:.2f} s, build_timeline {result['timeline_s']:.2f} s, "
@@ -131,7 +141,8 @@ def main() -> None:
     print(f"extrapolated to 10 h (x{scale:g}, linear): {total * scale:.1f} s wall, "
           f"{result['cpu_s'] * scale:.1f} s CPU; "
           f"peak memory: baseline {base / 1e9:.2f} GB after imports + "
-          f"{(peak - base) / 1e9:.2f} GB x {scale:g} = {(base + (peak - base) * scale) / 1e9:.2f} GB")
+          f"{(peak - base) / 1e9:.2f} GB x {scale:g} = "
+          f"{(base + (peak - base) * scale) / 1e9:.2f} GB")
     print(f"memory held at the end (log + timeline): {(result['held_rss_bytes'] - base) / 1e9:.2f}"
           f" GB above baseline")
 

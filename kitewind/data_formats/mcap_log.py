@@ -340,11 +340,15 @@ class _Collector:
         scalar = not isinstance(t, list)
         t_list = [t] if scalar else t
         try:
-            t_arr = np.asarray(t_list, dtype=np.int64)
+            t_arr = np.asarray(t_list) if t_list else np.empty(0, np.int64)
         except (ValueError, TypeError, OverflowError):
-            raise FormatError(f"{where}: 'time' must be integer nanoseconds") from None
-        if t_arr.ndim != 1:
-            raise FormatError(f"{where}: 'time' must be a flat array")
+            t_arr = np.empty((0, 0))
+        if t_arr.ndim != 1 or t_arr.dtype.kind not in "iu":
+            raise FormatError(f"{where}: 'time' must be an array of integer nanoseconds")
+        try:
+            t_arr = t_arr.astype(np.int64, casting="safe")
+        except TypeError:
+            raise FormatError(f"{where}: 'time' does not fit int64 nanoseconds") from None
         n = len(t_arr)
         new = {"time": t_arr}
         for column, dtype in layout.items():

@@ -36,7 +36,8 @@ class Timeline:
         Clock period ``1 / rate``. [s]
     values : dict of str to ndarray
         Variable name to float64 array of shape ``(N,)``: the sample nearest to each tick,
-        NaN where no sample falls on the tick.
+        NaN where no sample falls on the tick. Read-only: for a stream that is exactly on
+        the clock (one sample per tick) the array shares memory with the log's frame.
     labels : dict of str to ndarray
         Text variables (``flight_phase``) to object arrays of shape ``(N,)``, forward-filled.
     streams : dict of str to str
@@ -194,6 +195,8 @@ def build_timeline(
         del offset
         # fast path: every sample on its own tick inside the clock (a regular stream)
         distinct = bool(inside.all()) and (len(t) < 2 or bool(np.all(np.diff(idx_all) > 0)))
+        # the stream is on the clock itself (one sample per tick, every tick)
+        on_clock = distinct and len(idx_all) == n and (n == 0 or idx_all[0] == 0)
         for c, key in cols:
             column = frame[c].to_numpy()
             if order is not None:
@@ -201,6 +204,11 @@ def build_timeline(
             streams[key] = stream
             if column.dtype.kind in "fiub":
                 v = np.asarray(column, dtype=np.float64)
+                if on_clock and order is None:
+                    view = v.view()  # no copy: shares memory with the log, read-only
+                    view.flags.writeable = False
+                    values[key] = view
+                    continue
                 if distinct:
                     out = np.full(n, np.nan)
                     out[idx_all] = v  # NaN samples stay NaN: same as no sample
@@ -220,6 +228,8 @@ def build_timeline(
         missing = sorted(wanted - set(values) - set(labels))
         if missing:
             raise ConfigurationError(f"variable(s) {missing} not in the log")
+    for array in values.values():
+        array.flags.writeable = False
     time = pd.DatetimeIndex(ticks.astype("datetime64[ns]"), name="time").tz_localize("UTC")
     return Timeline(time=time, rate=rate, dt=1.0 / rate, values=values, labels=labels,
                     streams=streams)

@@ -108,3 +108,14 @@ def test_empty_log_is_an_error():
                                                   {"tether_force": np.empty(0)})})
     with pytest.raises(ConfigurationError, match="no samples"):
         build_timeline(log)
+
+
+def test_values_are_read_only_and_on_clock_streams_are_not_copied():
+    log = _log()
+    tl = build_timeline(log, end=pd.Timestamp(T0 + 950 * MS, tz="UTC"))
+    length = tl.values["tether_length"]
+    assert np.shares_memory(length, log["tether"]["tether_length"].to_numpy())
+    assert np.array_equal(length, np.arange(20.0))
+    for array in tl.values.values():
+        with pytest.raises(ValueError):
+            array[0] = 1.0
