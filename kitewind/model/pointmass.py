@@ -107,6 +107,16 @@ process noise at 100 Hz; on a circle of angular rate ``omega`` the step gains ki
 a factor ``1 + (omega dt)^2`` per step (2e-6 at 30 m/s on 200 m). The point-mass simulator
 integrates the same ODE with RK4.
 
+Local instability (a property of this lift model, also the paper's). With ``theta`` the angle
+between ``v_a`` and ``r``, a velocity change perpendicular to the plane of ``v_a`` and ``r``
+turns ``Z0`` by ``cot(theta)`` times the turn of ``v_a``, in the direction that pushes the kite
+further the same way: the continuous dynamics has a real positive eigenvalue of about
+``|F_L| cos(theta) / (m |v_a| sin(theta))``. In crosswind flight (``theta`` near 80-90 deg)
+it is negligible; with the airflow within about 30 deg of the tether (a slow kite low in the
+power zone, or an estimate whose velocity is badly off) it reaches 10-80 1/s on the EK30
+(per-step growth 1.1-1.8 at 100 Hz). A filter whose velocity uncertainty is allowed to grow
+to several m/s can be carried off by it; the truth simulator never stays in that region.
+
 ``hx`` gives ``NZ = 15`` measurements, order fixed (``MEASUREMENT_NAMES``): tether length
 ``|x|``, elevation ``asin(z/|x|)``, azimuth ``atan2(y, x)``, tether force ``lambda`` (the
 model tension at the drum; tether weight and drag enter only through their lumped share at the
