@@ -115,7 +115,8 @@ further the same way: the continuous dynamics has a real positive eigenvalue of 
 it is negligible; with the airflow within about 30 deg of the tether (a slow kite low in the
 power zone, or an estimate whose velocity is badly off) it reaches 10-80 1/s on the EK30
 (per-step growth 1.1-1.8 at 100 Hz). A filter whose velocity uncertainty is allowed to grow
-to several m/s can be carried off by it; the truth simulator never stays in that region.
+to several m/s can be carried off by it. The point-mass simulator's flights stay out of it
+(theta >= 45 deg 99 % of the time at 6 m/s, never below 30 deg).
 
 ``hx`` gives ``NZ = 15`` measurements, order fixed (``MEASUREMENT_NAMES``): tether length
 ``|x|``, elevation ``asin(z/|x|)``, azimuth ``atan2(y, x)``, tether force ``lambda`` (the
