@@ -72,6 +72,9 @@ class EstimatorOptions:
         Chi-square gate per measurement component; None disables gating. [-]
     init_seconds : float
         Length of the start-up window used to initialise the wind. [s]
+    burn_in_seconds : float
+        The first part of the flying span runs without the innovation gate (see
+        :func:`_run`); it is flagged not converged. [s]
     initial_wind : tuple of float or None
         ``(speed [m/s], direction FROM [rad, clockwise from north])`` to start from
         instead of the automatic initialisation (for tests of convergence).
@@ -91,6 +94,7 @@ class EstimatorOptions:
     winch_mode: str = "auto"
     gate_probability: float | None = 0.9999
     init_seconds: float = 60.0
+    burn_in_seconds: float = 120.0
     initial_wind: tuple[float, float] | None = None
     alpha: float = 0.01
     beta: float = 2.0
@@ -171,19 +175,12 @@ def estimate(log: FlightLog, *, system: System | None = None,
         x0, init_info = initialise(z, u, timeline, seg, log=log, system=system, p=p, Qs=Qs,
                                    Rs=Rs, dt=dt, mode=mode, opts=opts)
     S0 = np.diag(initial_std())
-    fx = kite_model.fx
-    kwargs = dict(x0=x0, S0=S0, u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt,
-                  angle_mask=kite_model.ANGLE_MASK, alpha=opts.alpha, beta=opts.beta,
-                  kappa=opts.kappa, gate_probability=opts.gate_probability,
-                  x_min=STATE_MIN, x_max=STATE_MAX, progress=progress)
-    if opts.smooth:
-        out = run_smoother(fx, kite_model.hx, **kwargs)
-        mean_seg, std_seg = out.x, out.std
-        fmean_seg, fstd_seg = out.x_filter, out.std_filter
-    else:
-        out = run_filter(fx, kite_model.hx, **kwargs)
-        mean_seg, std_seg = out.x, out.std
-        fmean_seg = fstd_seg = None
+    common = dict(u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt, angle_mask=kite_model.ANGLE_MASK,
+                  alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa, x_min=STATE_MIN,
+                  x_max=STATE_MAX, **MODEL_FUNCTIONS)
+    mean_seg, std_seg, fmean_seg, fstd_seg, out = _run(
+        x0, S0, common, n_burn=min(int(opts.burn_in_seconds / dt), len(z) - 1),
+        gate_probability=opts.gate_probability, smooth=opts.smooth, progress=progress)
 
     n = kite_model.NX
     mean = np.full((n_total, n), np.nan)
@@ -191,7 +188,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     mean[seg], std[seg] = mean_seg, std_seg
     nis = np.full(n_total, np.nan)
     dof = np.zeros(n_total, dtype=np.int64)
-    nis[seg], dof[seg] = out.nis, out.dof
+    nis[seg], dof[seg] = out["nis"], out["dof"]
     fmean = fstd = None
     if fmean_seg is not None:
         fmean = np.full((n_total, n), np.nan)
@@ -199,6 +196,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         fmean[seg], fstd[seg] = fmean_seg, fstd_seg
     converged = converged_flags(mean, std, speed_std=opts.converged_speed_std,
                                 direction_std=opts.converged_direction_std)
+    converged[i0:i0 + out["n_burn"]] = False
 
     runtime = _time.perf_counter() - started
     names = kite_model.MEASUREMENT_NAMES
@@ -207,10 +205,12 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "measurements_used": list(selection.used),
         "measurements_missing": list(selection.missing),
         "used_as_inputs": list(as_inputs),
-        "rejected": {nm: int(out.rejected[j]) for j, nm in enumerate(names)
+        "rejected": {nm: int(out["rejected"][j]) for j, nm in enumerate(names)
                      if nm in selection.used},
-        "accepted": {nm: int(out.accepted[j]) for j, nm in enumerate(names)
+        "accepted": {nm: int(out["accepted"][j]) for j, nm in enumerate(names)
                      if nm in selection.used},
+        "burn_in_s": float(out["n_burn"] * dt),
+        "numerics": out["numerics"],
         "smoothed": bool(opts.smooth),
         "winch_mode": mode,
         "rate_hz": timeline.rate,
@@ -220,7 +220,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
                    "skipped_before_s": float(i0 * dt),
                    "skipped_after_s": float((n_total - i1) * dt)},
         "initialisation": init_info,
-        "mean_nis_per_dof": float(np.nansum(out.nis) / max(int(np.sum(out.dof)), 1)),
+        "mean_nis_per_dof": float(np.nansum(out["nis"]) / max(int(np.sum(out["dof"])), 1)),
         "converged_share": float(converged[seg].mean()),
         "runtime_s": runtime,
         "system": system.name,
@@ -235,6 +235,79 @@ def estimate(log: FlightLog, *, system: System | None = None,
 
 
 # --------------------------------------------------------------------------- pieces
+
+#: The model functions handed to the filter: the allocation-free variants, and ``fx`` takes
+#: the inputs at the time of the state it returns (:mod:`kitewind.model`).
+MODEL_FUNCTIONS = dict(fx=kite_model.fx, hx=kite_model.hx, fx_into=kite_model.fx_into,
+                       hx_into=kite_model.hx_into, fx_next_input=True)
+
+
+def _run(x0: np.ndarray, S0: np.ndarray, common: dict, *, n_burn: int,
+         gate_probability: float | None, smooth: bool,
+         progress: ProgressCallback | None) -> tuple:
+    """Burn-in without the innovation gate, then the gated filter (and smoother).
+
+    The start-up state can be far off (the wind is a guess); a gate would then reject the
+    very measurements that pull it in, and the filter would run open loop. So the first
+    ``n_burn`` steps run ungated, and the gated pass starts from their posterior. The
+    burn-in rows keep their forward-filter estimate (they are flagged not converged).
+    """
+    fx, hx = common["fx"], common["hx"]
+    rest = {k: v for k, v in common.items() if k not in ("fx", "hx", "u", "z")}
+    u, z = common["u"], common["z"]
+    N = z.shape[0]
+    parts_mean, parts_std, parts_fmean, parts_fstd = [], [], [], []
+    nis = np.zeros(N)
+    dof = np.zeros(N, dtype=np.int64)
+    rejected = accepted = None
+    numerics = {"skipped_updates": 0, "skipped_predictions": 0, "nonfinite_predictions": 0}
+    start = 0
+    if n_burn > 0:
+        burn = run_filter(fx, hx, x0=x0, S0=S0, u=u[:n_burn + 1], z=_with_empty_last(z, n_burn),
+                          gate_probability=None, **rest)
+        parts_mean.append(burn.x[:n_burn])
+        parts_std.append(burn.std[:n_burn])
+        parts_fmean.append(burn.x[:n_burn])
+        parts_fstd.append(burn.std[:n_burn])
+        nis[:n_burn], dof[:n_burn] = burn.nis[:n_burn], burn.dof[:n_burn]
+        rejected, accepted = burn.rejected.copy(), burn.accepted.copy()
+        # the last row of the burn-in run has no measurement: its mean and factor are the
+        # prediction to step n_burn, the prior of the gated pass
+        x0, S0 = burn.x_final, burn.S_final
+        _add_numerics(numerics, burn)
+        start = n_burn
+    runner = run_smoother if smooth else run_filter
+    main = runner(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
+                  gate_probability=gate_probability, progress=progress, **rest)
+    parts_mean.append(main.x)
+    parts_std.append(main.std)
+    if smooth:
+        parts_fmean.append(main.x_filter)
+        parts_fstd.append(main.std_filter)
+    nis[start:], dof[start:] = main.nis, main.dof
+    rejected = main.rejected if rejected is None else rejected + main.rejected
+    accepted = main.accepted if accepted is None else accepted + main.accepted
+    _add_numerics(numerics, main)
+    mean = np.concatenate(parts_mean)
+    std = np.concatenate(parts_std)
+    fmean = np.concatenate(parts_fmean) if smooth else None
+    fstd = np.concatenate(parts_fstd) if smooth else None
+    info = {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
+            "n_burn": start, "numerics": numerics}
+    return mean, std, fmean, fstd, info
+
+
+def _with_empty_last(z: np.ndarray, n: int) -> np.ndarray:
+    """``z[:n]`` plus one all-NaN row (the filter then only predicts into step ``n``)."""
+    out = np.full((n + 1, z.shape[1]), np.nan)
+    out[:n] = z[:n]
+    return out
+
+
+def _add_numerics(acc: dict, result) -> None:
+    for key in acc:
+        acc[key] += int(getattr(result, key, 0))
+
 
 def _winch_mode(requested: str, timeline: Timeline) -> str:
     if requested not in ("auto", "torque", "reel-speed"):
@@ -342,11 +415,6 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str) -> np.ndarray:
     u[:, kite_model.U_TORQUE] = zeros if torque is None else torque
     u[:, kite_model.U_MODE] = (kite_model.MODE_TORQUE if mode == "torque"
                                else kite_model.MODE_REEL_SPEED)
-    # The filter predicts k -> k+1 with u[k], and the model's fx wants the inputs at the
-    # time of the state it returns: shift by one step (the last row repeats). The
-    # measurement function then sees the inputs one step late (one step of L'' and
-    # steering in the model tension), which is negligible against the force noise.
-    u[:-1] = u[1:]
     return u
 
 
@@ -482,12 +550,11 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
     n_search = min(n_init, int(30.0 / dt))
     for speed in candidates:
         x0 = initial_state(z[:n_search], u[:n_search], wind=speed * direction, system=system, dt=dt)
-        res = run_filter(kite_model.fx, kite_model.hx, x0=x0,
-                         S0=np.diag(initial_std()), u=u[:n_search], z=z[:n_search], Qs=Qs,
-                         Rs=Rs, p=p, dt=dt, angle_mask=kite_model.ANGLE_MASK,
+        res = run_filter(x0=x0, S0=np.diag(initial_std()), u=u[:n_search], z=z[:n_search],
+                         Qs=Qs, Rs=Rs, p=p, dt=dt, angle_mask=kite_model.ANGLE_MASK,
                          alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa,
-                         gate_probability=opts.gate_probability,
-                         x_min=STATE_MIN, x_max=STATE_MAX)
+                         gate_probability=None, x_min=STATE_MIN, x_max=STATE_MAX,
+                         **MODEL_FUNCTIONS)
         score = float(np.nansum(res.nis[n_search // 3:]))
         scores.append(score if np.isfinite(score) else np.inf)
     best = float(candidates[int(np.argmin(scores))])
