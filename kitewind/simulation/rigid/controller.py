@@ -116,13 +116,13 @@ class ControllerConfig:
     line_difference: float = 1.0
     depower_offset: float = 0.4
     steering_rate: float = 4.0
-    depower_rate: float = 0.5
-    reel_out_gain: float = 250.0
+    depower_rate: float = 0.3
+    reel_out_gain: float = 400.0
     reel_out_force: tuple[float, float] = (150.0, 8000.0)
     reel_in_speed: float = 5.0
     reel_in_stop_elevation: float = math.radians(82.0)
     reel_in_band: float = math.radians(30.0)
-    tension_floor: float = 200.0
+    tension_floor: float = 400.0
     reel_in_force: tuple[float, float] = (500.0, 1200.0)
     reference_wind: float = 7.0
     winch_acceleration: float = 2.0

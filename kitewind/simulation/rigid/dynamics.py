@@ -83,6 +83,7 @@ P_DL = 59        # left control-line offset Delta_1 [m]
 P_DR = 60        # right control-line offset Delta_2 [m]
 P_CMODE = 61     # control drums: 0 servo, 2 locked, 3 free
 P_CTAUMAX = 62   # control motor torque limit [N m]
+P_FIXKITE = 63   # 1: the kite is held fixed (tether-only tests)
 P_SIZE = 64
 
 # --- diagnostics vector layout -----------------------------------------------------------
@@ -440,6 +441,9 @@ def rhs(y, wind, P, attach, exits, a0, da, b0, db, tab, ctrl, damp, dy, diag):
     diag[D_ACC + 0] = (R[0, 0] * fbx + R[0, 1] * fby + R[0, 2] * fbz) / mk
     diag[D_ACC + 1] = (R[1, 0] * fbx + R[1, 1] * fby + R[1, 2] * fbz) / mk
     diag[D_ACC + 2] = (R[2, 0] * fbx + R[2, 1] * fby + R[2, 2] * fbz) / mk
+    if P[P_FIXKITE] != 0.0:
+        for k in range(KITE_SIZE):
+            dy[k] = 0.0
     diag[D_ALPHA] = alpha
     diag[D_BETA] = beta
     diag[D_VA] = va

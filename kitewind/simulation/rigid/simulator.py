@@ -113,7 +113,8 @@ class RigidSimulator:
         theta = c.elevation + math.radians(4.0)
         rhat = math.cos(theta) * down + math.sin(theta) * np.array([0.0, 0.0, 1.0])
         e_up = -math.sin(theta) * down + math.cos(theta) * np.array([0.0, 0.0, 1.0])
-        psi = math.radians(110.0)   # toward +phi, slightly down
+        # toward +phi, climbing for down-loops (descending for up-loops)
+        psi = math.radians(70.0 if c.loops == "down" else 110.0)
         h = math.cos(psi) * e_up + math.sin(psi) * side
         # body basis -> ground: t_b -> h, y_b -> (-r) x h, d_b -> -r
         gam = self.config.trim_pitch
