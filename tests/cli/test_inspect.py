@@ -99,3 +99,13 @@ def test_inspect_real_kitepower_flight():
     assert summary["cycles"] == 87
     assert summary["duration_s"] / 3600 == pytest.approx(3.17, abs=0.02)
     assert all(s["rate_hz"] == 10.0 for s in summary["streams"].values())
+
+
+def test_inspect_truncated_mcap_warns_and_reports_loss(tmp_path):
+    data = example_log_path().read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    result = runner.invoke(app, ["inspect", str(cut)])
+    assert result.exit_code == 0, result.output
+    assert "kitewind: warning:" in result.stderr and "truncated" in result.stderr
+    assert "truncated: lost" in result.stdout

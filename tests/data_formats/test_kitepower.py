@@ -8,6 +8,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from kw_logs import TEST_DATA, kitepower_folder
 
 from kitewind.data_formats import build_timeline, read_kitepower, read_log
@@ -154,3 +156,27 @@ def test_real_folder_through_read_log(tmp_path):
         shutil.copy(folder / name, sub / name)
     log = read_log(sub)
     assert log.format == "kitepower-csv" and log.metadata["cycles"] == 2
+
+
+_HEADER = PROBLEM.read_text().splitlines()[0]
+
+
+@pytest.mark.filterwarnings("ignore::kitewind.exceptions.KitewindWarning")
+@settings(max_examples=150, deadline=None)
+@given(body=st.lists(st.lists(st.sampled_from(["", "1", "-2.5", "nan", "1e999", "x", "pp-ro",
+                                               "1600000000.1", '"a,b"', " "]),
+                              min_size=0, max_size=40), max_size=6),
+       raw=st.binary(max_size=200))
+def test_fuzz_kitepower_reader(body, raw):
+    from kitewind.data_formats.kitepower import _parse_kitepower, _to_log
+    from kitewind.exceptions import KitewindError
+
+    texts = [(_HEADER + "\n" + "\n".join(",".join(r) for r in body)).encode(), raw,
+             _HEADER.encode() + b"\n" + raw]
+    for data in texts:
+        try:
+            table = _parse_kitepower(data, source="fuzz")
+            table["cycle"] = 1
+            _to_log(table, source="fuzz", files=1, boundary=0, system=None)
+        except KitewindError:
+            pass
