@@ -106,7 +106,10 @@ def test_turbulence_intensity_matches_request():
 
 
 def test_point_time_series_intensity():
-    # a fixed point sees the frozen field advected past it: about the requested intensity
+    # a fixed point sees the frozen field advected past it: the requested intensity within
+    # sampling error. 18 km of field pass in 30 min; with an integral scale of ~75 m the
+    # relative standard error of a standard deviation is about sqrt(75 / 18000) = 6.5 %, so
+    # +-20 % is a 3-sigma bound.
     wind = WindField(speed=10.0, shear="none", turbulence_intensity=0.05, seed=2)
     t = np.arange(0.0, 1800.0, 0.1)
     w = wind.velocity(t, np.tile([0.0, 0.0, 105.0], (t.size, 1)))
