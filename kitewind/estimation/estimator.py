@@ -476,27 +476,35 @@ def _first_position(z: np.ndarray, u: np.ndarray, k: int) -> np.ndarray:
 
 
 def initial_state(z: np.ndarray, u: np.ndarray, *, wind: np.ndarray, system: System,
-                  dt: float) -> np.ndarray:
-    """Initial state from the first valid angle samples and a wind vector."""
+                  dt: float, fit_seconds: float = 1.0) -> np.ndarray:
+    """Initial state from the first second of angle samples and a wind vector.
+
+    Position, velocity and acceleration come from a least-squares quadratic in time through
+    the positions (length and angles) of the first ``fit_seconds`` (at least 5 samples):
+    differencing two noisy angle samples would give velocity errors of tens of m/s at
+    100 Hz. The GPS velocity wins when present.
+    """
     names = kite_model.MEASUREMENT_NAMES
     je = names.index("tether_elevation")
     ja = names.index("tether_azimuth")
     valid = np.flatnonzero(np.isfinite(z[:, je]) & np.isfinite(z[:, ja]))
-    if valid.size < 2:
+    if valid.size < 5:
         raise EstimationError("too few tether angle samples to initialise")
     k0 = valid[0]
-    k1 = valid[min(np.searchsorted(valid, k0 + 5), valid.size - 1)]
-    x_a = _first_position(z, u, k0)
-    x_b = _first_position(z, u, k1)
-    dt_steps = max(k1 - k0, 1)
+    window = valid[valid <= k0 + max(int(round(fit_seconds / dt)), 4)]
+    if window.size < 5:
+        window = valid[:5]
+    t = (window - k0) * dt
+    pos = np.array([_first_position(z, u, k) for k in window])
+    design = np.stack([np.ones_like(t), t, 0.5 * t**2], axis=1)
+    coef, *_ = np.linalg.lstsq(design, pos, rcond=None)
     q = np.zeros(kite_model.NX)
-    q[0:3] = x_a
-    # velocity from the angle rates, a rough start; the GPS velocity wins when present
+    q[0:3] = coef[0]
+    q[3:6] = coef[1]
+    q[6:9] = coef[2]
     jv = [names.index(f"gps_velocity_{a}") for a in "xyz"]
     if np.all(np.isfinite(z[k0, jv])):
         q[3:6] = z[k0, jv]
-    else:
-        q[3:6] = (x_b - x_a) / (dt_steps * dt)
     q[9:11] = wind
     q[11] = system.lift_coefficient
     q[12] = system.drag_coefficient
