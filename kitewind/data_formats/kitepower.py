@@ -31,8 +31,10 @@ Conversions (ground frame ENU: ``x`` east, ``y`` north, ``z`` up, ``x_axis_azimu
 - ``est_upwind_direction`` -> ``reference_wind_direction`` [rad]. The README lists it in
   degrees, but the 2019 values are 4.20-4.72, i.e. radians (241°-270°); the reader takes
   radians when all values lie within 2 pi and degrees otherwise, and records which.
-- ``kite_actual_steering`` [%] / 100 -> ``steering_input`` [-];
-  ``kite_actual_depower`` [%] / 100 -> ``depower_input`` [-].
+- ``kite_actual_steering`` [%] -> ``steering_input = -value / 100`` [-]: kitewind's steering
+  is positive to the right, and in the 2019 flight positive ``kite_actual_steering`` turns
+  the kite *left* (correlation -0.97 with ``kite_1_yaw_rate``, FRD, and -0.94 with the rate
+  of ``kite_course`` during reel-out). ``kite_actual_depower`` [%] / 100 -> ``depower_input``.
 - Phase columns (``flight_phase, flight_phase_index, phase, pattern, pattern_section``) are
   kept in the ``flight_phase`` stream, with ``cycle``.
 
@@ -93,6 +95,12 @@ KNOWN_SITES: dict[str, Site] = {
 }
 #: Height of the ground anemometer in the TU Delft datasets. [m]
 ANEMOMETER_HEIGHT: float = 6.0
+#: Why the steering sign is flipped.
+STEERING_NOTE: str = (
+    "-kite_actual_steering / 100: positive steering in the log turns the kite left (its "
+    "correlation with kite_1_yaw_rate, FRD, is -0.97 on the 2019 flight); kitewind's "
+    "steering_input is positive to the right"
+)
 #: What the derived tether streams come from.
 DERIVED: dict[str, str] = {
     "tether_length": "kite_distance (kite GPS), no ground encoder in the log",
@@ -248,11 +256,13 @@ def _to_log(table: pd.DataFrame, *, source: str, files: int, boundary: int,
     streams["tether"] = make_frame(t, tether)
 
     steering = {}
-    for src, dst in (("kite_actual_steering", "steering_input"),
-                     ("kite_actual_depower", "depower_input")):
-        values = _col(table, src)
-        if values is not None:
-            steering[dst] = values / 100.0
+    values = _col(table, "kite_actual_steering")
+    if values is not None:  # the log's positive steering turns left: flip to right-positive
+        steering["steering_input"] = -values / 100.0
+        derived["steering_input"] = STEERING_NOTE
+    values = _col(table, "kite_actual_depower")
+    if values is not None:
+        steering["depower_input"] = values / 100.0
     if steering:
         streams["steering"] = make_frame(t, steering)
 

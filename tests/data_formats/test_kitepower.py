@@ -59,7 +59,7 @@ def test_conversions_to_si_and_enu():
     assert np.allclose(wind["ground_wind_direction"], np.radians(270.0 - np.arange(8)))
     assert np.allclose(log["reference"]["reference_wind_direction"], 4.71)  # already rad
     steering = log["steering"]
-    assert np.allclose(steering["steering_input"], -0.25)
+    assert np.allclose(steering["steering_input"], 0.25)  # log -25 % = 25 % to the right
     assert np.allclose(steering["depower_input"], 0.20)
     phases = log["flight_phase"]
     assert phases["flight_phase"].isna().iloc[0] and phases["flight_phase"].iloc[1] == "pp-ro"
@@ -143,6 +143,14 @@ def test_real_flight_physics(flight):
     # the kite flies downwind of the station: wind from ~255 deg -> kite towards ~75 deg
     azimuth_from_north = (90 - np.degrees(tether["tether_azimuth"])) % 360
     assert 45 < np.median(azimuth_from_north) < 110
+    # steering_input is positive to the right: steering right turns the GPS velocity heading
+    # clockwise (seen from above) during the figure-eights (0.93 on this flight)
+    v = flight["gps"]
+    heading = np.unwrap(np.arctan2(v["gps_velocity_x"], v["gps_velocity_y"]))  # from north
+    rate = np.gradient(heading, 0.1)
+    ro = (flight["flight_phase"]["flight_phase"] == "pp-ro").to_numpy()
+    steer = flight["steering"]["steering_input"].to_numpy()
+    assert np.corrcoef(steer[ro], rate[ro])[0, 1] > 0.8
     timeline = build_timeline(flight)
     assert timeline.rate == pytest.approx(10.0)
     assert timeline.mask("tether_force").mean() > 0.999
