@@ -1,0 +1,60 @@
+"""``kitewind simulate``: log, truth and lidar files; errors as one line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+from typer.testing import CliRunner
+
+from kitewind.cli.main import app
+
+runner = CliRunner()
+
+
+def test_simulate_rigid_writes_log_and_truth(tmp_path):
+    from kitewind.data_formats.mcap_log import read_mcap
+
+    out = tmp_path / "flight.mcap"
+    truth = tmp_path / "truth.parquet"
+    result = runner.invoke(app, ["simulate", str(out), "--scenario", "steady", "--duration",
+                                 "12", "--wind-speed", "9", "--wind-direction", "240",
+                                 "--site-heading", "30", "--seed", "2", "--truth",
+                                 str(truth)])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["fidelity"] == "rigid" and summary["samples"] == 1201
+    log = read_mcap(out)
+    assert {"tether", "gps", "airspeed", "kite_acceleration"} <= set(log.streams)
+    assert abs(log.site.x_axis_azimuth - 0.5235987755982988) < 1e-12
+    frame = pd.read_parquet(truth)
+    for col in ("position_x", "velocity_z", "wind_x", "wind_y", "wind_speed",
+                "wind_direction", "wind_speed_mean", "wind_direction_mean", "tether_force",
+                "phase"):
+        assert col in frame.columns
+    # wind FROM 240 deg at the kite, within turbulence
+    assert abs(np.degrees(frame["wind_direction_mean"].median()) - 240.0) < 1.0
+
+
+def test_simulate_point_with_lidar(tmp_path):
+    from kitewind.data_formats import read_lidar
+
+    out = tmp_path / "flight.mcap"
+    sta = tmp_path / "lidar.sta"
+    result = runner.invoke(app, ["simulate", str(out), "--scenario", "step", "--fidelity",
+                                 "point", "--duration", "1210", "--turbulence", "0.05",
+                                 "--lidar", str(sta)])
+    assert result.exit_code == 0, result.output
+    prof = read_lidar(sta)
+    assert len(prof.data) == 2
+
+
+def test_errors_are_one_line(tmp_path):
+    for args in (["simulate", str(tmp_path / "x.mcap"), "--scenario", "nope"],
+                 ["simulate", str(tmp_path / "x.csv")],
+                 ["simulate", str(tmp_path / "x.mcap"), "--fidelity", "cfd"],
+                 ["simulate", str(tmp_path / "x.mcap"), "--turbulence", "2"]):
+        result = runner.invoke(app, args)
+        assert result.exit_code == 1, (args, result.output)
+        assert result.stderr.count("\n") == 1 and "error:" in result.stderr, result.stderr
