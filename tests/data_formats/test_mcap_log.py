@@ -188,3 +188,22 @@ def test_fuzz_message_contents(layout, payloads):
         writer.add_message(channel, log_time=i, publish_time=i, data=json.dumps(payload).encode())
     writer.finish()
     _read_or_kitewind_error(buf.getvalue())
+
+
+@pytest.mark.parametrize("block_seconds", [5.0, None])
+def test_messages_validate_against_their_json_schemas(tmp_path, block_seconds):
+    jsonschema = pytest.importorskip("jsonschema")
+    path = write_mcap(small_log(), tmp_path / "a.mcap", block_seconds=block_seconds)
+    count = 0
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        validators = {}
+        for cid, channel in summary.channels.items():
+            schema = json.loads(summary.schemas[channel.schema_id].data)
+            jsonschema.Draft202012Validator.check_schema(schema)
+            validators[cid] = jsonschema.Draft202012Validator(schema)
+        for _, channel, message in reader.iter_messages():
+            validators[channel.id].validate(json.loads(message.data))
+            count += 1
+    assert count > 0
