@@ -2,8 +2,9 @@
 
 One file holds one pumping cycle; a folder of such files is one flight (files in name
 order, ``cycle`` numbered from the file name, ``20191008_0042.csv`` -> 42). Each file's
-first row repeats the previous file's last sample (same stamp, same sensor values; only the
-TU Delft ``phase`` index restarts): reading a folder keeps that sample once, from the file
+first row repeats the previous file's last sample (same stamp, same sensor values up to the
+last printed digit -- 4 values in 86 boundaries differ by about 1e-15; only the TU Delft
+``phase`` index restarts): reading a folder keeps that sample once, from the file
 that starts the new cycle, and records the count in ``log.metadata["cycle_boundary_rows"]``.
 
 Conversions (ground frame ENU: ``x`` east, ``y`` north, ``z`` up, ``x_axis_azimuth = pi/2``):
