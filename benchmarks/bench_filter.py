@@ -236,8 +236,11 @@ def rss_child(N: int, keep_smoothed: bool) -> None:
         checksum[0] += float(x[:, 9].sum())
 
     t0 = time.perf_counter()
+    # keep_smoothed: the smoothed x, std (float32) stay in memory, the filtered ones are
+    # dropped; otherwise everything is streamed to a sink (here: a checksum)
     res = run_smoother(toy_fx, toy_hx, **prob, dtype=np.float32,
-                       sink=None if keep_smoothed else sink, chunk=100000)
+                       sink=None if keep_smoothed else sink, chunk=100000,
+                       return_filter=False)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux -> MiB
     ok = bool(np.isfinite(res.x).all() if keep_smoothed else np.isfinite(checksum[0]))

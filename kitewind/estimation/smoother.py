@@ -92,7 +92,7 @@ def run_smoother(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any,
                  sink: BlockSink | None = None,
                  filter_sink: BlockSink | None = None,
                  fx_next_input: bool = False, fx_into: Any = None,
-                 hx_into: Any = None) -> SmootherResult:
+                 hx_into: Any = None, return_filter: bool = True) -> SmootherResult:
     """Run the square-root UKF forward and the unscented RTS smoother backward.
 
     Parameters
@@ -120,6 +120,10 @@ x_min, x_max, fx_next_input, fx_into, hx_into
     filter_sink : callable, optional
         The same for the filtered rows (same segments, same order). When ``sink`` is given and
         ``filter_sink`` is not, the filtered arrays are not kept.
+    return_filter : bool, optional
+        With ``False`` the filtered arrays are neither kept nor streamed (``x_filter`` and
+        ``std_filter`` are ``None``): half the output memory when only the smoothed arrays
+        are wanted in memory.
 
     Returns
     -------
@@ -168,7 +172,7 @@ x_min, x_max, fx_next_input, fx_into, hx_into
             progress(k1, total)
 
     # Backward pass, segment by segment from the end.
-    keep_filter = sink is None or filter_sink is not None
+    keep_filter = return_filter and (sink is None or filter_sink is not None)
     if sink is None:
         xs_all = np.empty((N, n), dtype=dtype)
         ss_all = np.empty((N, n), dtype=dtype)
@@ -207,7 +211,7 @@ x_min, x_max, fx_next_input, fx_into, hx_into
             ss_all[a:b] = blk_ss[:L]
         else:
             sink(a, b, blk_xs[:L], blk_ss[:L])
-        if filter_sink is not None:
+        if filter_sink is not None and return_filter:
             filter_sink(a, b, blk_xf[:L], blk_sf[:L])
         elif keep_filter:
             xf_all[a:b] = blk_xf[:L]

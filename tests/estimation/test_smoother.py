@@ -235,3 +235,12 @@ def test_sinks_progress_and_float32():
     f32 = run_smoother(sm_pend_fx, sm_pend_hx, **kwargs(pr), dtype=np.float32)
     assert f32.x.dtype == np.float32 and f32.std_filter.dtype == np.float32
     np.testing.assert_allclose(f32.x, ref.x, rtol=1e-5, atol=1e-6)
+
+
+def test_return_filter_false_keeps_only_smoothed():
+    pr = pend_problem(N=120)
+    ref = run_smoother(sm_pend_fx, sm_pend_hx, **kwargs(pr), checkpoint_every=50)
+    res = run_smoother(sm_pend_fx, sm_pend_hx, **kwargs(pr), checkpoint_every=50,
+                       return_filter=False)
+    assert res.x_filter is None and res.std_filter is None
+    np.testing.assert_array_equal(res.x, ref.x)
