@@ -60,12 +60,13 @@ Tether drag, with ``sigma = s/L`` and the wind at the kite along the whole tethe
 
     F_Ds = 1/2 rho d c_Ds L int_0^1 g(sigma) |w - sigma v| (w - sigma v) dsigma
 
-by 5-point Gauss-Legendre quadrature. The paper applies the plain integral (``g = 1``) at the
-kite. By default kitewind uses ``g(sigma) = sigma``, the generalised force of a straight
-tether pivoting at the ground (virtual work ``delta x_s = sigma delta x``): the same
-weighting that puts ``mu L / 2`` of the tether weight and ``mu L / 3`` of its kinetic mass at
-the kite, so drag, weight and inertia are lumped consistently. ``P_TETHER_DRAG_WEIGHTING = 0``
-restores the paper's form.
+by 5-point Gauss-Legendre quadrature (relative error about 1e-5 for a smooth integrand, at
+worst 0.4 % when ``w = sigma v`` somewhere along the tether puts a kink in it). The paper
+applies the plain integral (``g = 1``) at the kite. By default kitewind uses
+``g(sigma) = sigma``, the generalised force of a straight tether pivoting at the ground
+(virtual work ``delta x_s = sigma delta x``): the same weighting that puts ``mu L / 2`` of
+the tether weight and ``mu L / 3`` of its kinetic mass at the kite, so drag, weight and
+inertia are lumped consistently. ``P_TETHER_DRAG_WEIGHTING = 0`` restores the paper's form.
 
 Masses: kinetic ``m = m_k + rho V + mu L / 3``, gravity on ``m_k + mu L / 2``; the model's
 tether length is ``L = |x|`` (after the projection in reel-speed mode it equals the input).

@@ -416,3 +416,23 @@ def test_input_matrix_layout_and_derived_reel_acceleration():
         input_matrix(steering=steer, mode="torque")
     with pytest.raises(ValueError):
         input_matrix(steering=steer, length=length, reelout_speed=speed)  # no dt
+
+
+def test_tether_drag_cross_flow_option_has_no_radial_part():
+    x, v, w = _flying_state()
+    normal = pack_parameters(SYSTEM, tether_drag_normal=True)
+    parts = aerodynamic_force(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.0,
+                              params=normal)
+    r = x / np.linalg.norm(x)
+    assert abs(parts.tether_drag @ r) < 1e-9 * np.linalg.norm(parts.tether_drag)
+    full = aerodynamic_force(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3, steering=0.0, params=P)
+    assert abs(full.tether_drag @ r) > 1.0  # the paper's full-vector form has one [N]
+    # hand quadrature of the virtual-work weighted integral (fine midpoint rule)
+    s = (np.arange(20000) + 0.5) / 20000
+    rel = np.r_[w, 0.0][None, :] - s[:, None] * v[None, :]
+    integrand = s[:, None] * np.linalg.norm(rel, axis=1)[:, None] * rel
+    length = np.linalg.norm(x)
+    expected = 0.5 * P[P_RHO] * P[P_TETHER_DIAMETER] * P[P_TETHER_CD] * length * integrand.mean(0)
+    # smooth integrand here: 5-point Gauss is good to ~1e-5 (worst case with a kink where
+    # w = s v inside the tether: 0.4 %)
+    np.testing.assert_allclose(full.tether_drag, expected, rtol=1e-4)
