@@ -10,7 +10,7 @@ import pandas as pd
 
 from ...exceptions import EstimationError
 from ..truth import make_raw_table
-from ..wind import WindField
+from ..wind import WindField, velocity_kernel
 from .config import RigidKiteConfig
 from .controller import ControllerConfig, PumpingController
 from .dynamics import (
@@ -197,7 +197,7 @@ class RigidSimulator:
         """Run the controller once and integrate one output interval."""
         n = self.n
         R = self.rotation()
-        wind = self.wind.velocity(self.t, self.y[0:3])
+        wind = np.array(velocity_kernel(self.t, self.y[0], self.y[1], self.y[2], *self.wargs))
         d0 = drum_index(n, 0)
         self.controller.update(1.0 / self.output_rate, position=self.y[0:3], heading=R[:, 0],
                                wind=wind, length=self.y[d0], reel_speed=self.y[d0 + 1],
