@@ -136,14 +136,43 @@ def command(
     ] = None,
 ) -> None:
     """Summarise a flight log: format, duration, start/end (UTC), each stream's rate [Hz],
-    sample count, gaps [s], NaN share per variable, site and system."""
-    from ..data_formats import read_log
+    sample count, gaps [s], NaN share per variable, site and system. Lidar files (WINDCUBE
+    .sta/.rtd, ZephIR, tidy CSV) get their format, heights [m], averaging period, interval
+    labelling, time range and availability per height [%]."""
+    from ..data_formats import describe_lidar, detect_lidar_format, read_lidar, read_log
 
+    if format is None and log.is_file() and detect_lidar_format(log) is not None:
+        desc = describe_lidar(read_lidar(log))
+        if json_output:
+            typer.echo(json.dumps(_nan_to_none(desc), indent=2, default=str, allow_nan=False))
+        else:
+            typer.echo(_lidar_text(desc))
+        return
     summary = summarize(read_log(log, format=format))
     if json_output:
         typer.echo(json.dumps(_nan_to_none(summary), indent=2, default=str, allow_nan=False))
     else:
         typer.echo(_text(summary))
+
+
+def _lidar_text(desc: dict[str, Any]) -> str:
+    """Human-readable lidar summary (``describe_lidar``'s dict)."""
+    lines = []
+    for key in ("source", "format", "serial", "site", "averaging_period_s", "labelling",
+                "intervals", "start", "end"):
+        if key in desc and desc[key] is not None:
+            lines.append(f"{key + ':':<20}{desc[key]}")
+    heights = desc.get("heights") or []
+    lines.append(f"{'heights [m]:':<20}{', '.join(f'{h:g}' for h in heights)}")
+    avail = desc.get("availability") or {}
+    valid = desc.get("valid_wind_speed") or {}
+    if avail:
+        lines.append("height [m]   mean availability [%]   intervals with a valid speed")
+        for h in avail:
+            a = avail[h]
+            a_txt = "n/a" if a is None or a != a else f"{a:.1f}"
+            lines.append(f"  {h:>8}   {a_txt:>21}   {valid.get(h, 'n/a'):>28}")
+    return "\n".join(lines)
 
 
 def _nan_to_none(obj: Any) -> Any:

@@ -1,0 +1,123 @@
+"""The estimation pipeline on simulated and real logs."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from kitewind.data_formats import FlightLog
+from kitewind.estimation import estimate, evaluate
+from kitewind.estimation.estimator import process_noise_sqrt
+from kitewind.exceptions import ConfigurationError, EstimationError
+
+RATE = 20.0  # a lower filter rate keeps these tests quick; accuracy runs use the log's 100 Hz
+
+
+def _quiet_estimate(log, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return estimate(log, rate=RATE, **kw)
+
+
+@pytest.fixture(scope="module")
+def ground_result(pointmass_flight):
+    return _quiet_estimate(pointmass_flight.log, setup="ground", smooth=True)
+
+
+def test_ground_setup_converges_and_is_consistent(ground_result, pointmass_flight):
+    s = ground_result.summary
+    assert s["setup"] == "ground"
+    assert {"tether_elevation", "tether_azimuth", "tether_force"} <= set(s["measurements_used"])
+    # a consistent filter has NIS per degree of freedom near 1; the bounds allow for the
+    # sensor noise the simulator adds on top of the model mismatch of the rate change
+    assert 0.3 < s["mean_nis_per_dof"] < 2.0
+    assert s["converged_share"] > 0.5
+    frame = ground_result.to_frame()
+    flying = frame["converged"]
+    assert np.isfinite(frame.loc[flying, ["position_x", "wind_x", "c_L"]].to_numpy()).all()
+    ev = evaluate(frame, pointmass_flight.truth)
+    assert ev["wind_speed_mean"]["rmse"] < 1.0
+    assert ev["wind_direction_mean"]["rmse"] < 5.0
+
+
+def test_smoother_beats_filter(ground_result, pointmass_flight):
+    truth = pointmass_flight.truth
+    filt = evaluate(ground_result.to_frame(which="filter"), truth)
+    smooth = evaluate(ground_result.to_frame(), truth)
+    assert smooth["position"]["mean_norm"] < filt["position"]["mean_norm"]
+    assert smooth["velocity"]["mean_norm"] < filt["velocity"]["mean_norm"]
+    assert smooth["wind_direction_mean"]["rmse"] <= filt["wind_direction_mean"]["rmse"]
+
+
+@pytest.mark.parametrize("setup", ["ground", "airborne", "gps"])
+def test_converges_from_a_90_degree_wrong_direction(pointmass_flight, setup):
+    truth = pointmass_flight.truth
+    true_dir = float(np.degrees(truth["wind_direction_mean"].iloc[:3000].mean()))
+    wrong = math.radians(true_dir + 90.0)
+    res = _quiet_estimate(pointmass_flight.log, setup=setup, smooth=False,
+                          initial_wind=(7.0, wrong))
+    frame = res.to_frame()
+    last = frame.iloc[-int(120 * RATE):]
+    err = (last["wind_direction"] - true_dir + 180.0) % 360.0 - 180.0
+    assert abs(err.mean()) < 5.0, f"{setup}: direction error {err.mean():.1f} deg at the end"
+
+
+def test_setup_uses_only_what_the_log_has(pointmass_flight):
+    log = pointmass_flight.log
+    no_gps = FlightLog(streams={k: v for k, v in log.streams.items() if k != "gps"},
+                       site=log.site, system=log.system)
+    res = _quiet_estimate(no_gps.between(no_gps.start, no_gps.start + pd.Timedelta("4min")),
+                          setup="gps", smooth=False)
+    assert "gps_position_x" in res.summary["measurements_missing"]
+    assert "acceleration_x" in res.summary["measurements_used"]
+
+
+def test_unknown_setup_and_option(pointmass_flight):
+    with pytest.raises(ConfigurationError, match="unknown setup"):
+        _quiet_estimate(pointmass_flight.log, setup="lidar")
+    with pytest.raises(ConfigurationError):
+        _quiet_estimate(pointmass_flight.log, no_such_option=1)
+
+
+def test_no_flying_part_is_an_error(pointmass_flight):
+    log = pointmass_flight.log
+    tether = log.streams["tether"].copy()
+    tether["tether_force"] = 10.0  # slack all along
+    grounded = FlightLog(streams={"tether": tether}, site=log.site, system=log.system)
+    with pytest.raises(EstimationError, match="no flying part"):
+        _quiet_estimate(grounded)
+
+
+def test_process_noise_scales_with_rate(pointmass_flight):
+    system = pointmass_flight.log.system
+    q100 = np.diag(process_noise_sqrt(system, rate=100.0))
+    q10 = np.diag(process_noise_sqrt(system, rate=10.0))
+    # random walks keep their variance per second, the white acceleration its diffusion
+    assert q10[9] == pytest.approx(q100[9] * math.sqrt(10.0))
+    assert q10[6] == pytest.approx(q100[6] / math.sqrt(10.0))
+
+
+def test_real_kitepower_flight_direction(kitepower_folder):
+    from kitewind.data_formats import read_log
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        log = read_log(kitepower_folder)
+        part = log.between(log.start, log.start + pd.Timedelta("25min"))
+        res = estimate(part, setup="ground", smooth=True)
+    frame = res.to_frame().set_index("time")
+    ok = frame["converged"]
+    assert ok.mean() > 0.8
+    ref = np.degrees(part.streams["reference"]["reference_wind_direction"])
+    est = frame.loc[ok, "wind_direction"]
+    # the log's own running-average upwind direction: agree within 10 degrees on average
+    diff = (est.mean() - ref.mean() + 180.0) % 360.0 - 180.0
+    assert abs(diff) < 10.0
+    # speed at 150-250 m between the 6 m anemometer and a strong-shear extrapolation of it
+    ground = part.streams["anemometer"]["ground_wind_speed"].mean()
+    speed = frame.loc[ok, "wind_speed"].mean()
+    assert ground < speed < ground * (200.0 / 6.0) ** 0.3
