@@ -67,7 +67,7 @@ def command(
     write_mcap(sim.log, output)
     written = {"log": str(output)}
     if truth is not None:
-        frame = sim.truth.copy()
+        frame = sim.truth.reset_index()  # ``time`` as a column, as kitewind evaluate reads
         frame["phase"] = frame["phase"].astype(str)
         frame.to_parquet(truth)
         written["truth"] = str(truth)

@@ -29,12 +29,13 @@ def test_simulate_rigid_writes_log_and_truth(tmp_path):
     assert {"tether", "gps", "airspeed", "kite_acceleration"} <= set(log.streams)
     assert abs(log.site.x_axis_azimuth - 0.5235987755982988) < 1e-12
     frame = pd.read_parquet(truth)
-    for col in ("position_x", "velocity_z", "wind_x", "wind_y", "wind_speed",
+    for col in ("time", "position_x", "velocity_z", "wind_x", "wind_y", "wind_speed",
                 "wind_direction", "wind_speed_mean", "wind_direction_mean", "tether_force",
                 "phase"):
         assert col in frame.columns
     # wind FROM 240 deg at the kite, within turbulence
     assert abs(np.degrees(frame["wind_direction_mean"].median()) - 240.0) < 1.0
+    assert str(frame["time"].dt.tz) == "UTC"
 
 
 def test_simulate_point_with_lidar(tmp_path):
