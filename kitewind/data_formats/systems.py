@@ -31,14 +31,32 @@ DEFAULT_SENSOR_NOISE: dict[str, float] = {
     "gps_velocity": 1.0,  # [m/s]
 }
 
-#: Process-noise square roots per filter step at ``process_noise_rate`` (paper's table).
-DEFAULT_PROCESS_NOISE: dict[str, float] = {
+#: Process-noise square roots per step at 100 Hz in the paper's table (for reference and
+#: reproduction: ``System.replace(process_noise=PAPER_PROCESS_NOISE)``).
+PAPER_PROCESS_NOISE: dict[str, float] = {
     "position": 0.0,  # [m]
     "velocity": 0.1,  # [m/s]
     "acceleration": 50.0,  # [m/s^2]
     "wind": 2e-4,  # [m/s]
     "c_L": 5e-4,  # [-]
     "c_D": 1e-5,  # [-]
+    "c_u": 5e-5,  # [rad]
+}
+
+#: kitewind's defaults: process-noise square roots per step at ``process_noise_rate``.
+#: Tuned on simulated pumping flights (docs/validation.md). Against the paper's table:
+#: the acceleration and velocity noise are 10x and 5x smaller (the model's one-step error
+#: is about 2 m/s^2 with 5 % turbulence, so 50 m/s^2 leaves the dynamics almost unused and
+#: lets the velocity run away), the wind 20x larger (the paper's 2e-4 cannot follow a
+#: 3 m/s step in minutes), c_L 6x and c_D 30x larger (they must follow the depower
+#: changes of a pumping cycle).
+DEFAULT_PROCESS_NOISE: dict[str, float] = {
+    "position": 0.0,  # [m]
+    "velocity": 0.02,  # [m/s]
+    "acceleration": 5.0,  # [m/s^2]
+    "wind": 4e-3,  # [m/s]
+    "c_L": 3e-3,  # [-]
+    "c_D": 3e-4,  # [-]
     "c_u": 5e-5,  # [rad]
 }
 

@@ -40,8 +40,13 @@ def test_ground_setup_converges_and_is_consistent(ground_result, pointmass_fligh
     flying = frame["converged"]
     assert np.isfinite(frame.loc[flying, ["position_x", "wind_x", "c_L"]].to_numpy()).all()
     ev = evaluate(frame, pointmass_flight.truth)
-    assert ev["wind_speed_mean"]["rmse"] < 1.0
-    assert ev["wind_direction_mean"]["rmse"] < 5.0
+    # smoothed, 20 Hz, 8 min at 7 m/s (measured 0.33 m/s and 1.5 deg when written; the
+    # instantaneous error includes the shear the single wind state does not follow)
+    assert ev["wind_speed_mean"]["rmse"] < 0.5
+    assert ev["wind_direction_mean"]["rmse"] < 2.5
+    # the product's figure: ten-minute means (docs/validation.md states the full-rate runs)
+    assert abs(ev["ten_minute"]["windows"][0]["speed_error"]) < 0.3
+    assert abs(ev["ten_minute"]["windows"][0]["direction_error"]) < 2.0
 
 
 def test_smoother_beats_filter(ground_result, pointmass_flight):
@@ -51,6 +56,7 @@ def test_smoother_beats_filter(ground_result, pointmass_flight):
     assert smooth["position"]["mean_norm"] < filt["position"]["mean_norm"]
     assert smooth["velocity"]["mean_norm"] < filt["velocity"]["mean_norm"]
     assert smooth["wind_direction_mean"]["rmse"] <= filt["wind_direction_mean"]["rmse"]
+    assert smooth["wind_speed_mean"]["rmse"] < filt["wind_speed_mean"]["rmse"]
 
 
 @pytest.mark.parametrize("setup", ["ground", "airborne", "gps"])

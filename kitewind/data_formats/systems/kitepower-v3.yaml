@@ -32,3 +32,11 @@ sensor_noise:
   airspeed_squared: 50.0
   gps_position: 3.0
   gps_velocity: 1.0
+# Process noise: the default wind and coefficient noise, but more acceleration and velocity
+# noise than the simulated EK30: the real LEI kite deforms and its 19 kg control unit swings
+# below the wing (Schelbergen & Schmehl 2024), which the point mass does not model. With the
+# EK30 defaults (5 m/s^2) the filter trusted the model too much and diverged on this flight;
+# 20 m/s^2 and 0.05 m/s were the best of a small grid (docs/validation.md).
+process_noise:
+  acceleration: 20.0
+  velocity: 0.05
