@@ -155,11 +155,15 @@ def time_to_threshold(seconds: np.ndarray, error: np.ndarray, *, start: float,
     return float("nan")
 
 
-def detect_changes(truth: pd.DataFrame, *, speed_jump: float = 1.0,
-                   direction_jump: float = 5.0, window: float = 10.0) -> list[pd.Timestamp]:
-    """Times where the turbulence-free wind changes by more than a jump within ``window``.
+def detect_changes(truth: pd.DataFrame, *, speed_jump: float = 1.5,
+                   direction_jump: float = 10.0, window: float = 60.0) -> list[pd.Timestamp]:
+    """Times where the turbulence-free wind at the kite steps.
 
-    Uses ``wind_speed_mean`` and ``wind_direction_mean`` when present. [UTC]
+    Compares consecutive ``window``-long means of ``wind_speed_mean`` and
+    ``wind_direction_mean``; a jump larger than ``speed_jump`` [m/s] or ``direction_jump``
+    [deg] marks a change at the start of the later window. The windows are long enough
+    that the kite's climb and descent through a sheared profile within a pumping cycle
+    (a few tenths of a m/s) does not count as a change. [UTC]
     """
     if "wind_speed_mean" not in truth.columns:
         return []
@@ -167,20 +171,29 @@ def detect_changes(truth: pd.DataFrame, *, speed_jump: float = 1.0,
     secs = (t - t[0]).total_seconds().to_numpy()
     speed = truth["wind_speed_mean"].to_numpy(dtype=float)
     if "wind_direction_mean" in truth.columns:
-        direction = _truth_directions_deg(truth, "wind_direction_mean")
+        direction = np.radians(_truth_directions_deg(truth, "wind_direction_mean"))
     else:
         direction = np.zeros_like(speed)
-    lag = np.searchsorted(secs, secs - window)
-    dspeed = np.abs(speed - speed[lag])
-    ddir = np.abs(wrap_degrees(direction - direction[lag]))
-    jumps = (dspeed > speed_jump) | (ddir > direction_jump)
+    bins = np.floor(secs / window).astype(int)
+    n_bins = int(bins.max()) + 1 if bins.size else 0
+    count = np.bincount(bins, minlength=n_bins).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_speed = np.bincount(bins, speed, minlength=n_bins) / count
+        mean_dir = np.degrees(np.arctan2(np.bincount(bins, np.sin(direction), minlength=n_bins),
+                                         np.bincount(bins, np.cos(direction), minlength=n_bins)))
     changes: list[pd.Timestamp] = []
-    last = -np.inf
-    for i in np.flatnonzero(jumps):
-        if secs[i] - last > 2 * window:
-            # the change starts where the jump began: step back to the window's start
-            changes.append(t[lag[i]])
-        last = secs[i]
+    for b in range(1, n_bins):
+        if count[b] < 0.5 * count[b - 1]:
+            continue  # a short last window
+        if (abs(mean_speed[b] - mean_speed[b - 1]) > speed_jump
+                or abs(wrap_degrees(mean_dir[b] - mean_dir[b - 1])) > direction_jump):
+            # the step lies in the later window or at its start: take the time where the
+            # speed or direction crosses half-way between the two window means
+            sel = np.flatnonzero((bins == b - 1) | (bins == b))
+            half_s = 0.5 * (mean_speed[b] + mean_speed[b - 1])
+            up = mean_speed[b] > mean_speed[b - 1]
+            crossed = sel[(speed[sel] > half_s) == up]
+            changes.append(t[crossed[0]] if crossed.size else t[sel[0]])
     return changes
 
 
