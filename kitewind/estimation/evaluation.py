@@ -48,14 +48,17 @@ class Thresholds:
     hold : float
         How long the error must stay below the threshold. [s]
     smoothing : float
-        Length of the centred moving average applied to the error first, so turbulence
-        the filter cannot resolve does not decide the result. [s]
+        Length of the centred moving average applied to the error first. The estimate is one
+        wind for the whole tether sphere: within a pumping cycle the kite climbs and sinks
+        through the shear, and the wind at the kite swings by a few tenths of a m/s around
+        what the estimate follows; one minute (most of a cycle) averages that out, so the
+        time measures convergence, not the shear swing. [s]
     """
 
     wind_speed: float = 0.5
     wind_direction: float = 5.0
     hold: float = 60.0
-    smoothing: float = 10.0
+    smoothing: float = 60.0
 
 
 def _truth_directions_deg(truth: pd.DataFrame, column: str) -> np.ndarray:
