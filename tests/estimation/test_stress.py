@@ -163,3 +163,43 @@ def test_normal_run_tracks_truth():
     err_s = np.abs(sm.x[2000:, 4] - XS[2000:, 4]).mean()
     assert err_s < err_f < 1.0
     assert 0.5 < sm.nis.sum() / sm.dof.sum() < 2.0
+
+
+def test_kite_model_plugs_in():
+    """The real kite model (kitewind.model) follows the filter's contract and runs to the end."""
+    km = pytest.importorskip("kitewind.model")
+    needed = ("fx", "hx", "fx_into", "hx_into", "pack_parameters", "state_vector", "NU", "NZ",
+              "ANGLE_MASK", "U_STEERING", "U_LENGTH", "U_REELOUT_SPEED", "U_MODE")
+    if not all(hasattr(km, a) for a in needed):
+        pytest.skip("kitewind.model does not expose the expected API yet")
+    from kitewind.data_formats.systems import load_system
+
+    n_steps = 1500
+    p = km.pack_parameters(load_system("ek30"))
+    u = np.zeros((n_steps, km.NU))
+    u[:, km.U_STEERING] = 0.3 * np.sin(2 * np.pi * np.arange(n_steps) * DT / 16.0)
+    u[:, km.U_LENGTH] = 200.0
+    u[:, km.U_REELOUT_SPEED] = 0.0
+    u[:, km.U_MODE] = km.MODE_REEL_SPEED
+    el = np.radians(30.0)
+    q = km.state_vector(200 * np.array([np.cos(el), 0.0, np.sin(el)]), np.array([0, 20.0, 0]),
+                        np.array([8.0, 0.0]), c_L=0.8, c_D=0.15, c_u=0.3)
+    rng = np.random.default_rng(0)
+    Rs = np.array([0.5, 0.01, 0.01, 100.0, 1, 1, 1, 50.0, 3, 3, 3, 1, 1, 1, 0.05])
+    z = np.empty((n_steps, km.NZ))
+    for k in range(n_steps):
+        z[k] = km.hx(q, u[k], p) + Rs * rng.standard_normal(km.NZ)
+        q = km.fx(q, u[min(k + 1, n_steps - 1)], p, DT)
+    assert np.all(np.isfinite(z))
+    z[400:700, 3:] = np.nan  # a blackout of everything but length and angles
+    x0 = km.state_vector(z[0, 8:11], z[0, 11:14], np.array([6.0, 2.0]), c_L=0.6, c_D=0.12,
+                         c_u=0.25)
+    qs = np.diag([0, 0, 0, 0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 2e-4, 2e-4, 5e-4, 1e-5, 5e-5])
+    kw = dict(x0=x0, S0=np.diag([5.0, 5, 5, 3, 3, 3, 10, 10, 10, 3, 3, 0.3, 0.05, 0.3]), u=u,
+              z=z, Qs=qs, Rs=Rs, p=p, dt=DT, angle_mask=km.ANGLE_MASK, fx_next_input=True)
+    sm = run_smoother(km.fx, km.hx, **kw, fx_into=km.fx_into, hx_into=km.hx_into,
+                      checkpoint_every=500)
+    assert_all_finite(sm, ["x", "std", "x_filter", "std_filter", "nis"])
+    assert sm.skipped_updates == 0 and sm.smoother_fallbacks == 0
+    np.testing.assert_array_equal(run_filter(km.fx, km.hx, **kw).x, sm.x_filter)
+    assert abs(sm.x[-1, 9] - 8.0) < 1.0 and abs(sm.x[-1, 10]) < 1.0
