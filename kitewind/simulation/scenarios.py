@@ -12,7 +12,9 @@ frame ``x`` east, wind FROM the west so that it blows along ``+x`` as in the pap
     8 m/s at 100 m with strong shear (power law 0.3) and 0.05 deg/m veer; 30 minutes.
 ``day``
     A four-hour flight with changing wind (8 % turbulence, shear 0.2): low and gusty
-    (5 m/s) for the first hour, then rising to 11 m/s and backing 40 deg by hour three.
+    (6 m/s at 100 m) for the first hour, then rising to 11 m/s and backing 40 deg by hour
+    three. (The rigid-body controller needs about 5 m/s at the kite; 6 m/s at 100 m with
+    this shear is about 5.4 m/s at the pattern's 60-120 m.)
     The wind field has one turbulence intensity and one shear exponent for the whole day
     (:class:`~kitewind.simulation.wind.WindField`), so "gusty" and "sheared" are relative
     to the mean speed, not separately scheduled.
@@ -167,9 +169,9 @@ BUILTIN_SCENARIOS: dict[str, Scenario] = {
                   veer=math.radians(0.05), turbulence_intensity=0.05)),
     "day": Scenario(
         name="day", duration=4 * 3600.0, start="2024-06-01T08:00:00Z",
-        wind=dict(speed=5.0, direction=_W, shear="power", shear_exponent=0.2,
+        wind=dict(speed=6.0, direction=_W, shear="power", shear_exponent=0.2,
                   turbulence_intensity=0.08,
-                  changes=(WindChange(time=3600.0, speed=6.5, direction=_W - math.radians(10),
+                  changes=(WindChange(time=3600.0, speed=7.5, direction=_W - math.radians(10),
                                       ramp=1800.0),
                            WindChange(time=5400.0, speed=11.0,
                                       direction=_W - math.radians(40), ramp=5400.0)))),
