@@ -45,6 +45,13 @@ indefinite. This implementation never subtracts:
    ``P[k] - G P⁻[k+1] Gᵀ = L22 L22ᵀ``; the smoothed factor is one more QR of
    ``[L22, G S_s[k+1]]`` (see :mod:`kitewind.estimation.smoother`).
 
+Implementation note: the code applies these QRs in stages that exploit known zeros (the
+columns of each ``±`` point pair are first combined orthogonally so that the state rows read
+``[0 | S⁻]``, and the noise columns are triangularised first; see
+:mod:`kitewind.estimation._kernels`). Only orthogonal transformations act on the columns, so
+``M Mᵀ`` is unchanged and the triangle is the same (unique, non-negative diagonal) as that of
+one QR of the full pre-array.
+
 Every factor is therefore computed from orthogonal transformations of real pre-arrays, and
 stays a valid (lower-triangular, non-negative diagonal) square root even when rounding makes
 the covariance numerically singular.
