@@ -45,7 +45,7 @@ def test_flies_without_ground_contact_or_slack(flight):
     assert len(raw) == int(FLIGHT_SECONDS * 100) + 1
     assert raw["position_z"].min() > 20.0, speed
     for line in ("tether_force_main", "tether_force_left", "tether_force_right"):
-        assert raw[line].min() > 0.0, (speed, line)
+        assert raw[line].min() > 10.0, (speed, line)  # taut, with a margin
     # the kite flies downwind of the station (wind from the west: +x is east)
     assert raw["position_x"].min() > 0.0
     # a pumping cycle: reel-out and reel-in both happen, the length goes up and down

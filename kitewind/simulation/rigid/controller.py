@@ -66,6 +66,8 @@ class ControllerConfig:
         Steering per rad/s of heading rate (damping). [s/rad]
     turn_input : float
         Steering input during the turns. [-]
+    transition_steering : float
+        Steering limit while powering up for reel-out. [-]
     loops : {"down", "up"}
         Direction of the turns at the sides of the figure-eight: ``"down"`` (the kite
         climbs on the legs and turns toward the ground, gaining speed from gravity; the
@@ -110,12 +112,13 @@ class ControllerConfig:
     heading_gain: float = 1.0
     heading_rate_gain: float = 0.25
     turn_input: float = 0.8
+    transition_steering: float = 0.6
     loops: str = "down"
     centre_gain: float = 2.0
     minimum_elevation: float = math.radians(18.0)
     line_difference: float = 1.0
     depower_offset: float = 0.4
-    steering_rate: float = 4.0
+    steering_rate: float = 1.5
     depower_rate: float = 0.3
     reel_out_gain: float = 400.0
     reel_out_force: tuple[float, float] = (150.0, 8000.0)
@@ -280,6 +283,9 @@ class PumpingController:
             if theta < c.elevation + math.radians(6.0) or self.phase_time > 20.0:
                 mode = "leg+" if side > 0 else "leg-"
                 self.cycle += 1
+        if mode == "to-ro":
+            # powering up at low airspeed: a full line difference would slacken one line
+            u_cmd = max(-c.transition_steering, min(c.transition_steering, u_cmd))
         if theta < c.minimum_elevation and mode not in ("to-ri", "ri"):
             u_cmd = heading_law(0.0)
         self.mode = mode
