@@ -55,7 +55,10 @@ def test_errors_are_one_line(tmp_path):
     for args in (["simulate", str(tmp_path / "x.mcap"), "--scenario", "nope"],
                  ["simulate", str(tmp_path / "x.csv")],
                  ["simulate", str(tmp_path / "x.mcap"), "--fidelity", "cfd"],
-                 ["simulate", str(tmp_path / "x.mcap"), "--turbulence", "2"]):
+                 ["simulate", str(tmp_path / "x.mcap"), "--turbulence", "2"],
+                 # 1 m/s cannot carry the kite: the crash is reported, not a traceback
+                 ["simulate", str(tmp_path / "x.mcap"), "--wind-speed", "1", "--duration",
+                  "30"]):
         result = runner.invoke(app, args)
         assert result.exit_code == 1, (args, result.output)
         assert result.stderr.count("\n") == 1 and "error:" in result.stderr, result.stderr

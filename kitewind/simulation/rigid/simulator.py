@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from ...exceptions import EstimationError
+from ...exceptions import KitewindError
 from ..truth import make_raw_table
 from ..wind import WindField, velocity_kernel
 from .config import RigidKiteConfig
@@ -45,7 +45,7 @@ from .dynamics import (
 __all__ = ["RigidSimulator", "SimulationDiverged", "simulate_rigid"]
 
 
-class SimulationDiverged(EstimationError):
+class SimulationDiverged(KitewindError, RuntimeError):
     """The rigid-body simulation left its physical envelope (crash, slack, NaN).
 
     ``raw`` holds the raw table up to the failure (for diagnosis).
