@@ -261,6 +261,7 @@ def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, gamma, wm,
             break
     if not any_meas:
         return 0.0, 0
+    rsoft = np.empty(m)
     merwe_sigma_points(x, S, gamma, X)
     if use_into:
         for i in range(ns + 1):
@@ -297,13 +298,21 @@ def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, gamma, wm,
         if not (np.isfinite(s_jj) and np.isfinite(innov) and s_jj > 0.0):
             stats[NONFINITE_PREDICTIONS] += 1
             continue
-        if innov * innov > gate * s_jj:
+        r_j = Rs[j]
+        if innov * innov > abs(gate) * s_jj:
             rej[j] += 1
-            continue
-        acc[j] += 1
+            if gate > 0.0:
+                continue
+            # soft gate (gate < 0): keep the measurement but inflate its variance until its
+            # normalised innovation equals the threshold (a Huber-type bounded influence), so
+            # a persistent mismatch still pulls the state back instead of leaving it open loop
+            r_j = math.sqrt(innov * innov / abs(gate) - (s_jj - Rs[j] * Rs[j]))
+        else:
+            acc[j] += 1
         idx[mu] = j
         nu[mu] = innov
         dzb[mu] = dbar
+        rsoft[mu] = r_j
         mu += 1
     if mu == 0:
         return 0.0, 0
@@ -318,7 +327,7 @@ def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, gamma, wm,
         a1 = A1[t]
         for q in range(mu):
             a1[q] = 0.0
-        a1[t] = Rs[j]
+        a1[t] = rsoft[t]
         for i in range(n):
             a1[mu + i] = h * (Z[1 + i, j] + Z[1 + n + i, j])
         a1[mu + n] = sc * dzb[t]

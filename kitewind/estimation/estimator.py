@@ -67,9 +67,16 @@ class EstimatorOptions:
     rate : float or None
         Filter rate; default the log's fastest ground stream. [Hz]
     winch_mode : {"auto", "torque", "reel-speed"}
-        ``auto`` uses torque mode when the log has winch torque, else reel-speed mode.
+        ``auto`` uses reel-speed mode when the log has the reel-out speed or the tether
+        length, else torque mode.
     gate_probability : float or None
         Chi-square gate per measurement component; None disables gating. [-]
+    gate_mode : {"soft", "reject"}
+        ``soft`` (default) down-weights a component beyond the gate to the gate's
+        influence; ``reject`` drops it. Hard rejection is brittle here: a systematic
+        mismatch (tether sag biases the ground elevation by a few degrees against 0.5 deg of
+        sensor noise) gets every angle sample rejected, the filter runs open loop and
+        diverges, which was seen on the rigid-body simulator's logs.
     init_seconds : float
         Length of the start-up window used to initialise the wind. [s]
     burn_in_seconds : float
@@ -86,6 +93,13 @@ class EstimatorOptions:
         Tension below which the kite is not considered flying. [N]
     min_height : float
         Kite height below which the kite is not considered flying. [m]
+    tether_sag : bool or "weight"
+        Model the ground angles as those of the line at the ground, sagged and lagging under
+        its weight and drag (True) or its weight only ("weight"), instead of the chord to
+        the kite (False, the paper's, default). On the rigid-body simulator's logs the
+        full sag model cut the airborne setup's position error from 21 m to 5 m but biased
+        its wind speed by +0.8 m/s, and made the ground setup diverge; it stays opt-in
+        until the line-drag load is modelled better (docs/validation.md).
     """
 
     setup: str = "ground"
@@ -93,6 +107,7 @@ class EstimatorOptions:
     rate: float | None = None
     winch_mode: str = "auto"
     gate_probability: float | None = 0.9999
+    gate_mode: str = "soft"
     init_seconds: float = 60.0
     burn_in_seconds: float = 120.0
     initial_wind: tuple[float, float] | None = None
@@ -103,6 +118,7 @@ class EstimatorOptions:
     converged_direction_std: float = 5.0
     min_tether_force: float = 200.0
     min_height: float = 20.0
+    tether_sag: bool | str = False
 
 
 def estimate(log: FlightLog, *, system: System | None = None,
@@ -162,7 +178,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     u = build_inputs(timeline, seg, mode=mode)
     z = build_measurements(timeline, seg, selection.used)
     dt = timeline.dt
-    p = kite_model.pack_parameters(system)
+    p = kite_model.pack_parameters(system, tether_sag=opts.tether_sag)
     Rs = measurement_std(system)
     Qs = process_noise_sqrt(system, rate=timeline.rate)
 
@@ -180,7 +196,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
                   x_max=STATE_MAX, **MODEL_FUNCTIONS)
     mean_seg, std_seg, fmean_seg, fstd_seg, out = _run(
         x0, S0, common, n_burn=min(int(opts.burn_in_seconds / dt), len(z) - 1),
-        gate_probability=opts.gate_probability, smooth=opts.smooth, progress=progress)
+        gate_probability=opts.gate_probability, gate_mode=opts.gate_mode, smooth=opts.smooth,
+        progress=progress)
 
     n = kite_model.NX
     mean = np.full((n_total, n), np.nan)
@@ -243,7 +260,7 @@ MODEL_FUNCTIONS = dict(fx=kite_model.fx, hx=kite_model.hx, fx_into=kite_model.fx
 
 
 def _run(x0: np.ndarray, S0: np.ndarray, common: dict, *, n_burn: int,
-         gate_probability: float | None, smooth: bool,
+         gate_probability: float | None, gate_mode: str, smooth: bool,
          progress: ProgressCallback | None) -> tuple:
     """Burn-in without the innovation gate, then the gated filter (and smoother).
 
@@ -278,7 +295,8 @@ def _run(x0: np.ndarray, S0: np.ndarray, common: dict, *, n_burn: int,
         start = n_burn
     runner = run_smoother if smooth else run_filter
     main = runner(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
-                  gate_probability=gate_probability, progress=progress, **rest)
+                  gate_probability=gate_probability, gate_mode=gate_mode, progress=progress,
+                  **rest)
     parts_mean.append(main.x)
     parts_std.append(main.std)
     if smooth:
@@ -317,7 +335,11 @@ def _winch_mode(requested: str, timeline: Timeline) -> str:
     if requested == "torque" and not has_torque:
         raise ConfigurationError("torque mode needs winch_torque in the log")
     if requested == "auto":
-        return "torque" if has_torque else "reel-speed"
+        # the measured reel-out speed needs no drum model (friction, coupled control drums);
+        # on the rigid-body simulator's logs torque mode was far worse (docs/validation.md)
+        has_speed = timeline.available("tether_reelout_speed") or timeline.available(
+            "tether_length")
+        return "reel-speed" if has_speed or not has_torque else "torque"
     return requested
 
 

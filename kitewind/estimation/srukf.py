@@ -187,7 +187,7 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
              dt: float, angle_mask: Any, alpha: float, beta: float, kappa: float,
              gate_probability: float | None, x_min: Any, x_max: Any,
              fx_next_input: bool = False, fx_into: Any = None,
-             hx_into: Any = None) -> _Problem:
+             hx_into: Any = None, gate_mode: str = "reject") -> _Problem:
     check_model_function(fx, "fx")
     check_model_function(hx, "hx")
     if (fx_into is None) != (hx_into is None):
@@ -237,6 +237,10 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
             raise ConfigurationError(
                 f"gate_probability must be in (0, 1) or None, got {gate_probability}")
         gate = float(chi2.ppf(gate_probability, 1))
+        if gate_mode == "soft":
+            gate = -gate
+    if gate_mode not in ("reject", "soft"):
+        raise ConfigurationError(f"gate_mode must be 'reject' or 'soft', got {gate_mode!r}")
 
     def bound(b: Any, fill: float, name: str) -> np.ndarray:
         if b is None:
@@ -282,7 +286,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
                x_max: Any = None, progress: ProgressCallback | None = None,
                chunk: int = 10000, dtype: Any = np.float64,
                sink: BlockSink | None = None, fx_next_input: bool = False,
-               fx_into: Any = None, hx_into: Any = None) -> FilterResult:
+               fx_into: Any = None, hx_into: Any = None,
+               gate_mode: str = "reject") -> FilterResult:
     """Run the square-root unscented Kalman filter over a whole log.
 
     Parameters
@@ -331,6 +336,12 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
         If True, the prediction from step ``k`` to ``k + 1`` calls ``fx`` with ``u[k + 1]``
         instead of ``u[k]`` (for a model whose ``fx`` takes the inputs at the time of the
         state it returns, as :func:`kitewind.model.fx` does). ``hx`` always gets ``u[k]``.
+    gate_mode : {"reject", "soft"}, optional
+        ``reject`` drops a component over the gate; ``soft`` keeps it with its variance
+        inflated until its normalised innovation equals the threshold (bounded influence:
+        a spike moves the state by at most the gate's worth, and a persistent mismatch is
+        still corrected instead of leaving the filter open loop). Both count the component
+        in ``rejected``; ``accepted`` counts the components within the gate.
     fx_into, hx_into : numba ``@njit`` functions, optional
         Allocation-free variants ``fx_into(x, u, p, dt, out) -> out`` and
         ``hx_into(x, u, p, out) -> out`` of the same model (both or neither). When given, the
@@ -351,7 +362,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
     prob = _prepare(fx, hx, x0=x0, S0=S0, u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt,
                     angle_mask=angle_mask, alpha=alpha, beta=beta, kappa=kappa,
                     gate_probability=gate_probability, x_min=x_min, x_max=x_max,
-                    fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into)
+                    fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into,
+                    gate_mode=gate_mode)
     dtype = _check_dtype(dtype)
     N, n, m = prob.n_steps, prob.n, prob.z.shape[1]
     chunk = max(int(chunk), 1)

@@ -142,7 +142,7 @@ __all__ = [
     "PARAMETER_NAMES", "STATE_NAMES",
     "P_AREA", "P_DRUM_INERTIA", "P_DRUM_RADIUS", "P_GRAVITY", "P_KITE_MASS", "P_KITE_VOLUME",
     "P_RHO", "P_TETHER_CD", "P_TETHER_DIAMETER", "P_TETHER_DRAG_NORMAL",
-    "P_TETHER_DRAG_WEIGHTING", "P_TETHER_MU",
+    "P_TETHER_DRAG_WEIGHTING", "P_TETHER_MU", "P_TETHER_SAG",
     "U_LENGTH", "U_MODE", "U_REELOUT_ACCELERATION", "U_REELOUT_SPEED", "U_STEERING",
     "U_TORQUE",
     "Z_ACCELERATION", "Z_AIRSPEED_SQUARED", "Z_AZIMUTH", "Z_ELEVATION", "Z_FORCE",
@@ -195,11 +195,12 @@ P_DRUM_RADIUS = 8
 P_GRAVITY = 9
 P_TETHER_DRAG_WEIGHTING = 10
 P_TETHER_DRAG_NORMAL = 11
-NP = 12
+P_TETHER_SAG = 12
+NP = 13
 PARAMETER_NAMES: tuple[str, ...] = (
     "air_density", "kite_area", "kite_mass", "kite_volume", "tether_mass_per_length",
     "tether_diameter", "tether_drag_coefficient", "drum_inertia", "drum_radius", "gravity",
-    "tether_drag_weighting", "tether_drag_normal",
+    "tether_drag_weighting", "tether_drag_normal", "tether_sag",
 )
 
 Z_LENGTH = 0
@@ -369,7 +370,7 @@ def fx_hx_into(q, u, p, dt, out, z):
     propagated sigma points without redrawing them.
     """
     lam, va2 = _step(q, u, p, dt, out)
-    _write_measurements(out, lam, va2, z)
+    _write_measurements(out, lam, va2, p, z)
     return out
 
 
@@ -443,25 +444,32 @@ def hx_into(q, u, p, out):
     a0, a1, a2, lam, va2 = _acceleration(q[0], q[1], q[2], q[3], q[4], q[5], q[9], q[10], 0.0,
                                          q[ICL], q[ICD], q[ICU], u[U_STEERING],
                                          u[U_REELOUT_ACCELERATION], u[U_TORQUE], u[U_MODE], p)
-    return _write_measurements(q, lam, va2, out)
+    return _write_measurements(q, lam, va2, p, out)
 
 
 @numba.njit(cache=True)
-def _write_measurements(q, lam, va2, out):
+def _write_measurements(q, lam, va2, p, out):
     x0 = q[0]
     x1 = q[1]
     x2 = q[2]
     r = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
     if r < _EPS:
         r = _EPS
-    s = x2 / r
+    # direction of the line at the ground: the chord, or (P_TETHER_SAG) the chord turned by
+    # the sag of a taut line under its distributed load (see _ground_tangent)
+    t0 = x0 / r
+    t1 = x1 / r
+    t2 = x2 / r
+    if p[P_TETHER_SAG] > 0.0:
+        t0, t1, t2 = _ground_tangent(t0, t1, t2, r, q[3], q[4], q[5], q[9], q[10], lam, p)
+    s = t2
     if s > 1.0:
         s = 1.0
     elif s < -1.0:
         s = -1.0
     out[0] = r
     out[1] = math.asin(s)
-    out[2] = math.atan2(x1, x0)
+    out[2] = math.atan2(t1, t0)
     out[3] = lam
     out[4] = q[6]
     out[5] = q[7]
@@ -475,6 +483,42 @@ def _write_measurements(q, lam, va2, out):
     out[13] = q[5]
     out[14] = (x0 * q[3] + x1 * q[4] + x2 * q[5]) / r
     return out
+
+
+@numba.njit(cache=True)
+def _ground_tangent(r0, r1, r2, length, v0, v1, v2, w0, w1, lam, p):
+    """Unit tangent of the tether at the ground for a taut line with distributed load.
+
+    A string of length ``L`` under tension ``T`` with a uniform load ``q`` per length
+    perpendicular to its chord leaves its ends at ``q L / (2 T)`` from the chord, towards
+    the load (the parabola of small sag). The load is the line's weight ``mu g`` and its
+    aerodynamic drag, taken at the middle of the line, ``1/2 rho d c_Ds |w - v/2| (w - v/2)``
+    (the relative wind of a straight line pivoting at the ground). So the measured angles
+    sag below the chord and lag behind the kite, as on a real line; with ``P_TETHER_SAG = 0``
+    the model measures the chord, as the paper does.
+    """
+    mu = p[P_TETHER_MU]
+    g = p[P_GRAVITY]
+    # P_TETHER_SAG: 1 weight and drag, 2 weight only
+    k = 0.5 * p[P_RHO] * p[P_TETHER_DIAMETER] * p[P_TETHER_CD] if p[P_TETHER_SAG] < 1.5 else 0.0
+    a0 = w0 - 0.5 * v0
+    a1 = w1 - 0.5 * v1
+    a2 = -0.5 * v2
+    sp = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    q0 = k * sp * a0
+    q1 = k * sp * a1
+    q2 = k * sp * a2 - mu * g
+    dot = q0 * r0 + q1 * r1 + q2 * r2
+    q0 -= dot * r0
+    q1 -= dot * r1
+    q2 -= dot * r2
+    tension = lam if lam > 1.0 else 1.0
+    c = length / (2.0 * tension)
+    t0 = r0 + c * q0
+    t1 = r1 + c * q1
+    t2 = r2 + c * q2
+    nt = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    return t0 / nt, t1 / nt, t2 / nt
 
 
 @numba.njit(cache=True)
@@ -521,7 +565,8 @@ def constrain(q, length, speed):
 # ----------------------------------------------------------------------------- Python API
 def pack_parameters(system: Any, *, gravity: float = 9.81,
                     tether_drag_weighting: str = "virtual-work",
-                    tether_drag_normal: bool = False) -> np.ndarray:
+                    tether_drag_normal: bool = False,
+                    tether_sag: bool | str = False) -> np.ndarray:
     """Parameter vector ``p`` of the model from a system description.
 
     Parameters
@@ -538,6 +583,10 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
         ``"paper"`` applies the unweighted integral at the kite.
     tether_drag_normal : bool
         Use only the relative-wind component normal to the tether (cross-flow principle).
+    tether_sag : bool or "weight"
+        Measure the tether angles of the line at the ground, sagged and lagging under its
+        weight and drag (True) or its weight only (``"weight"``) (:func:`_ground_tangent`),
+        instead of the chord to the kite (False).
 
     Returns
     -------
@@ -565,6 +614,7 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
     p[P_GRAVITY] = gravity
     p[P_TETHER_DRAG_WEIGHTING] = 1.0 if tether_drag_weighting == "virtual-work" else 0.0
     p[P_TETHER_DRAG_NORMAL] = 1.0 if tether_drag_normal else 0.0
+    p[P_TETHER_SAG] = {False: 0.0, True: 1.0, "weight": 2.0}[tether_sag]
     return p
 
 

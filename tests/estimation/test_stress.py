@@ -203,3 +203,38 @@ def test_kite_model_plugs_in():
     assert sm.skipped_updates == 0 and sm.smoother_fallbacks == 0
     np.testing.assert_array_equal(run_filter(km.fx, km.hx, **kw).x, sm.x_filter)
     assert abs(sm.x[-1, 9] - 8.0) < 1.0 and abs(sm.x[-1, 10]) < 1.0
+
+
+def test_soft_gate_bounds_a_spike_and_follows_a_persistent_offset():
+    """gate_mode='soft': a 10-sigma spike moves the state by no more than the gate's worth,
+    and a persistent offset (the state is wrong, not the sensor) is still followed, where
+    the hard gate leaves the filter open loop."""
+    import numpy as np
+    from numba import njit
+
+    from kitewind.estimation import srukf
+
+    @njit(cache=True)
+    def fx1(x, u, p, dt):
+        return x.copy()
+
+    @njit(cache=True)
+    def hx1(x, u, p):
+        return x.copy()
+
+    n_steps = 400
+    z = np.zeros((n_steps, 1))
+    z[200:, 0] = 10.0  # the truth jumps by 10 sigma and stays
+    kw = dict(x0=np.zeros(1), S0=np.eye(1) * 1.0, u=np.zeros((n_steps, 1)), z=z,
+              Qs=np.eye(1) * 0.05, Rs=np.ones(1), p=np.zeros(1), dt=1.0,
+              gate_probability=0.9999)
+    hard = srukf.run_filter(fx1, hx1, gate_mode="reject", **kw)
+    soft = srukf.run_filter(fx1, hx1, gate_mode="soft", **kw)
+    assert abs(hard.x[-1, 0]) < 1.0  # rejected every sample after the jump
+    assert soft.x[-1, 0] == pytest.approx(10.0, abs=1.0)  # followed it
+    assert soft.rejected[0] > 0 and soft.rejected[0] < hard.rejected[0]
+    # a single spike: the soft update moves the state by at most the gate's share
+    z1 = np.zeros((n_steps, 1))
+    z1[300, 0] = 10.0
+    soft1 = srukf.run_filter(fx1, hx1, gate_mode="soft", **{**kw, "z": z1})
+    assert abs(soft1.x[300, 0]) < 1.0

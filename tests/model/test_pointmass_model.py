@@ -436,3 +436,31 @@ def test_tether_drag_cross_flow_option_has_no_radial_part():
     # smooth integrand here: 5-point Gauss is good to ~1e-5 (worst case with a kink where
     # w = s v inside the tether: 0.4 %)
     np.testing.assert_allclose(full.tether_drag, expected, rtol=1e-4)
+
+
+def test_tether_sag_lowers_the_ground_elevation():
+    """With the sag model the line leaves the ground below the chord by about
+    mu g L cos(theta) / (2 T) (weight), and turns downwind with drag."""
+    import math
+
+    import numpy as np
+    import pytest
+
+    from kitewind.data_formats import load_system
+    from kitewind.model import pack_parameters
+    from kitewind.model.pointmass import _ground_tangent
+
+    system = load_system("ek30")
+    length, tension, theta = 300.0, 800.0, math.radians(35.0)
+    r = (math.cos(theta), 0.0, math.sin(theta))
+    p = pack_parameters(system, tether_sag="weight")
+    t = _ground_tangent(*r, length, 0.0, 0.0, 0.0, 0.0, 0.0, tension, p)
+    elevation = math.asin(t[2])
+    expected = system.tether_mass_per_length * 9.81 * length * math.cos(theta) / (2 * tension)
+    assert theta - elevation == pytest.approx(expected, rel=1e-3)
+    assert t[1] == 0.0
+    # drag of a crosswind (+y) turns the line at the ground towards +y; weight only does not
+    p = pack_parameters(system, tether_sag=True)
+    t = _ground_tangent(*r, length, 0.0, 0.0, 0.0, 0.0, 8.0, tension, p)
+    assert math.atan2(t[1], t[0]) > 0.0
+    assert np.isclose(np.linalg.norm(t), 1.0)
