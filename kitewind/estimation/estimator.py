@@ -212,7 +212,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
         fstd = np.full((n_total, n), np.nan)
         fmean[seg], fstd[seg] = fmean_seg, fstd_seg
     converged = converged_flags(mean, std, speed_std=opts.converged_speed_std,
-                                direction_std=opts.converged_direction_std)
+                                direction_std=opts.converged_direction_std, nis=nis, dof=dof,
+                                window=int(30.0 * timeline.rate))
     converged[i0:i0 + out["n_burn"]] = False
 
     runtime = _time.perf_counter() - started
@@ -594,8 +595,16 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
 
 
 def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
-                    direction_std: float) -> np.ndarray:
-    """Steps whose wind standard deviations are below the thresholds ([m/s], [deg])."""
+                    direction_std: float, nis: np.ndarray | None = None,
+                    dof: np.ndarray | None = None, window: int = 1,
+                    max_nis_per_dof: float = 5.0) -> np.ndarray:
+    """Steps that count as converged.
+
+    The wind standard deviations are below the thresholds ([m/s], [deg]), the kite is above
+    the ground, and (when ``nis``/``dof`` are given) the filter is healthy: its NIS per
+    degree of freedom averaged over ``window`` steps is below ``max_nis_per_dof``. A
+    diverged filter can be confident; only the innovations tell.
+    """
     wx, wy = mean[:, 9], mean[:, 10]
     sx, sy = std[:, 9], std[:, 10]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -603,4 +612,11 @@ def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
         s_speed = np.sqrt((wx * sx) ** 2 + (wy * sy) ** 2) / speed
         s_dir = np.degrees(np.sqrt((wy * sx) ** 2 + (wx * sy) ** 2) / speed**2)
     ok = (s_speed < speed_std) & (s_dir < direction_std)
-    return ok & np.isfinite(mean[:, 9])
+    ok &= np.isfinite(mean[:, 9]) & (mean[:, 2] > 0.0)
+    if nis is not None and dof is not None:
+        k = np.ones(max(int(window), 1))
+        num = np.convolve(np.nan_to_num(nis), k, mode="same")
+        den = np.convolve(dof.astype(float), k, mode="same")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ok &= ~(num / den > max_nis_per_dof)
+    return ok

@@ -127,3 +127,24 @@ def test_real_kitepower_flight_direction(kitepower_folder):
     ground = part.streams["anemometer"]["ground_wind_speed"].mean()
     speed = frame.loc[ok, "wind_speed"].mean()
     assert ground < speed < ground * (200.0 / 6.0) ** 0.3
+
+
+def test_diverged_steps_are_not_converged():
+    from kitewind.estimation.estimator import converged_flags
+
+    n = 100
+    mean = np.zeros((n, 14))
+    mean[:, 2] = 150.0
+    mean[:, 9] = 8.0
+    std = np.full((n, 14), 0.05)
+    nis = np.full(n, 4.0)
+    dof = np.full(n, 4)
+    ok = converged_flags(mean, std, speed_std=0.5, direction_std=5.0, nis=nis, dof=dof,
+                         window=5)
+    assert ok.all()
+    mean[10:20, 2] = -30.0  # below the ground
+    nis[50:70] = 400.0  # innovations a hundred times their variance
+    ok = converged_flags(mean, std, speed_std=0.5, direction_std=5.0, nis=nis, dof=dof,
+                         window=5)
+    assert not ok[10:20].any() and not ok[52:68].any()
+    assert ok[30:45].all()
