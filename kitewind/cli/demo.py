@@ -46,6 +46,7 @@ def command(
     md = h["ten_minute_max_direction_error_vs_truth"]
     if mx is not None:
         typer.echo(f"vs simulation truth: largest ten-minute error {mx:.2f} m/s, {md:.1f} deg")
+    typer.echo("accuracy by setup and simulator fidelity, and what limits it: docs/validation.md")
     t = res.timings
     typer.echo(f"time: simulate {t['simulate']:.0f} s, estimate {t['estimate']:.0f} s, "
                f"report {t['report']:.0f} s")
