@@ -54,13 +54,16 @@ STREAMS: dict[str, tuple[Variable, ...]] = {
         _v("tether_force_left", "N", "Tension of the left control line"),
         _v("tether_force_right", "N", "Tension of the right control line"),
     ),
-    "winch": (_v("winch_torque", "N m", "Braking torque at the main drum (positive brakes reel-out)"),),
+    "winch": (
+        _v("winch_torque", "N m", "Braking torque at the main drum (positive brakes reel-out)"),
+    ),
     "steering": (
         _v("steering_input", "-", "Steering input, -1 (full left) .. 1 (full right)"),
         _v("depower_input", "-", "Depower input, 0 (powered) .. 1 (depowered)"),
     ),
     "kite_acceleration": (
-        _v("acceleration_x", "m/s^2", "Kinematic kite acceleration, ground frame x (gravity removed)"),
+        _v("acceleration_x", "m/s^2",
+           "Kinematic kite acceleration, ground frame x (gravity removed)"),
         _v("acceleration_y", "m/s^2", "Kinematic kite acceleration, ground frame y"),
         _v("acceleration_z", "m/s^2", "Kinematic kite acceleration, ground frame z"),
     ),
@@ -75,7 +78,8 @@ STREAMS: dict[str, tuple[Variable, ...]] = {
     ),
     "anemometer": (
         _v("ground_wind_speed", "m/s", "Wind speed of the ground anemometer"),
-        _v("ground_wind_direction", "rad", "Wind direction of the ground vane, FROM, clockwise from north"),
+        _v("ground_wind_direction", "rad",
+           "Wind direction of the ground vane, FROM, clockwise from north"),
     ),
     "flight_phase": (
         _v("flight_phase", "-", "Flight phase label (for example pp-ro, pp-ri)"),
@@ -86,7 +90,8 @@ STREAMS: dict[str, tuple[Variable, ...]] = {
         _v("cycle", "-", "Pumping cycle number"),
     ),
     "reference": (
-        _v("reference_wind_direction", "rad", "The logging system's own wind direction estimate, FROM, clockwise from north"),
+        _v("reference_wind_direction", "rad",
+           "The logging system's own wind direction estimate, FROM, clockwise from north"),
     ),
     "truth": (
         _v("position_x", "m", "True kite position, ground frame x"),

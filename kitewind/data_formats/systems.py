@@ -159,7 +159,8 @@ class System:
                      "drum_radius", "drum_inertia", "air_density", "process_noise_rate"):
             value = getattr(system, name)
             if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
-                raise ConfigurationError(f"{source}: {name} must be a positive number, got {value!r}")
+                raise ConfigurationError(
+                    f"{source}: {name} must be a positive number, got {value!r}")
         return system
 
     def replace(self, **changes: Any) -> System:

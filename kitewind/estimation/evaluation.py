@@ -12,27 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..circular import vector_mean_direction, wrap_degrees
 from ..exceptions import FormatError
 
+__all__ = ["Thresholds", "align_truth", "detect_changes", "evaluate", "times_of",
+           "time_to_threshold", "vector_mean_direction", "wrap_degrees"]
+
 _TRUTH_REQUIRED = ("wind_speed", "wind_direction")
-
-
-def wrap_degrees(angle: np.ndarray | float) -> np.ndarray:
-    """Wrap angles to (-180, 180]. [deg]"""
-    a = np.mod(np.asarray(angle, dtype=float) + 180.0, 360.0) - 180.0
-    return np.where(a == -180.0, 180.0, a)
-
-
-def vector_mean_direction(direction_deg: np.ndarray, weights: np.ndarray | None = None) -> float:
-    """Circular mean of directions. [deg in 0..360)"""
-    d = np.radians(np.asarray(direction_deg, dtype=float))
-    ok = np.isfinite(d)
-    if not ok.any():
-        return float("nan")
-    w = np.ones_like(d) if weights is None else np.asarray(weights, dtype=float)
-    s = np.sum(w[ok] * np.sin(d[ok]))
-    c = np.sum(w[ok] * np.cos(d[ok]))
-    return float(np.degrees(np.arctan2(s, c)) % 360.0)
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..circular import vector_mean_direction, wrap_degrees
 from ..data_formats.lidar import LidarProfile, resample_profile
 from ..exceptions import FormatError, MissingColumnError
 
@@ -123,42 +124,6 @@ class Comparison:
 
 # ----------------------------------------------------------------------------------------
 # angles
-
-
-def wrap_degrees(angle: np.ndarray | pd.Series | float) -> np.ndarray:
-    """Wrap angles to (−180, 180]. [deg]"""
-    a = np.asarray(angle, dtype=float)
-    wrapped = np.mod(a + 180.0, 360.0) - 180.0
-    return np.where(wrapped == -180.0, 180.0, wrapped)
-
-
-def vector_mean_direction(
-    direction: np.ndarray | pd.Series, speed: np.ndarray | pd.Series | None = None
-) -> float:
-    """Direction of the mean wind vector (circular mean), in degrees [0, 360).
-
-    Parameters
-    ----------
-    direction : array
-        Directions, FROM, clockwise from north. [deg]
-    speed : array, optional
-        Speeds weighting each direction (mean of the wind vectors); unit vectors if omitted.
-        [m/s]
-
-    Returns
-    -------
-    float
-        NaN when no finite sample exists or the mean vector vanishes. [deg]
-    """
-    d = np.deg2rad(np.asarray(direction, dtype=float))
-    w = np.ones_like(d) if speed is None else np.asarray(speed, dtype=float)
-    ok = np.isfinite(d) & np.isfinite(w)
-    if not ok.any():
-        return math.nan
-    s, c = np.mean(w[ok] * np.sin(d[ok])), np.mean(w[ok] * np.cos(d[ok]))
-    if math.hypot(s, c) < 1e-12:
-        return math.nan
-    return float(np.mod(np.rad2deg(np.arctan2(s, c)), 360.0))
 
 
 # ----------------------------------------------------------------------------------------

@@ -49,7 +49,8 @@ def test_wind_vector_inverse(azimuth):
 
 
 def test_vector_mean_across_north():
-    assert wrap_degrees(vector_mean_direction(np.array([359.0, 1.0]))) == pytest.approx(0.0, abs=1e-9)
+    mean = vector_mean_direction(np.array([359.0, 1.0]))
+    assert wrap_degrees(mean) == pytest.approx(0.0, abs=1e-9)
     assert wrap_degrees(np.array([190.0, -190.0, 180.0])).tolist() == [-170.0, 170.0, 180.0]
 
 
