@@ -213,7 +213,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
         fmean[seg], fstd[seg] = fmean_seg, fstd_seg
     converged = converged_flags(mean, std, speed_std=opts.converged_speed_std,
                                 direction_std=opts.converged_direction_std, nis=nis, dof=dof,
-                                window=int(30.0 * timeline.rate))
+                                window=int(30.0 * timeline.rate),
+                                downwind_window=int(600.0 * timeline.rate))
     converged[i0:i0 + out["n_burn"]] = False
 
     runtime = _time.perf_counter() - started
@@ -597,13 +598,15 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
 def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
                     direction_std: float, nis: np.ndarray | None = None,
                     dof: np.ndarray | None = None, window: int = 1,
-                    max_nis_per_dof: float = 5.0) -> np.ndarray:
+                    max_nis_per_dof: float = 5.0, downwind_window: int = 1) -> np.ndarray:
     """Steps that count as converged.
 
     The wind standard deviations are below the thresholds ([m/s], [deg]), the kite is above
-    the ground, and (when ``nis``/``dof`` are given) the filter is healthy: its NIS per
-    degree of freedom averaged over ``window`` steps is below ``max_nis_per_dof``. A
-    diverged filter can be confident; only the innovations tell.
+    the ground and downwind of the station (its mean horizontal direction over
+    ``downwind_window`` steps within 90 deg of the wind's), and (when ``nis``/``dof`` are
+    given) the filter is healthy: its NIS per degree of freedom averaged over ``window``
+    steps is below ``max_nis_per_dof``. A diverged filter can be confident; only the
+    innovations and the physics tell.
     """
     wx, wy = mean[:, 9], mean[:, 10]
     sx, sy = std[:, 9], std[:, 10]
@@ -613,8 +616,17 @@ def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
         s_dir = np.degrees(np.sqrt((wy * sx) ** 2 + (wx * sy) ** 2) / speed**2)
     ok = (s_speed < speed_std) & (s_dir < direction_std)
     ok &= np.isfinite(mean[:, 9]) & (mean[:, 2] > 0.0)
+    # the kite flies downwind of the station: a wind that blows towards the station
+    # (more than 90 deg from the kite's mean horizontal direction over the window) is a
+    # wrong solution, however confident (seen once on a rigid-body log at 6 m/s)
+    k = np.ones(min(max(int(downwind_window), 1), len(mean)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho = np.hypot(mean[:, 0], mean[:, 1])
+        ex = np.convolve(np.nan_to_num(mean[:, 0] / rho), k, mode="same")
+        ey = np.convolve(np.nan_to_num(mean[:, 1] / rho), k, mode="same")
+        ok &= ~(ex * wx + ey * wy < 0.0)
     if nis is not None and dof is not None:
-        k = np.ones(max(int(window), 1))
+        k = np.ones(min(max(int(window), 1), len(mean)))
         num = np.convolve(np.nan_to_num(nis), k, mode="same")
         den = np.convolve(dof.astype(float), k, mode="same")
         with np.errstate(invalid="ignore", divide="ignore"):

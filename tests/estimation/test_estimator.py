@@ -148,3 +148,8 @@ def test_diverged_steps_are_not_converged():
                          window=5)
     assert not ok[10:20].any() and not ok[52:68].any()
     assert ok[30:45].all()
+    # a wind blowing from the kite towards the station is a wrong solution
+    mean[:, 0] = 200.0  # kite at +x
+    mean[:, 9] = -8.0  # wind towards -x
+    ok = converged_flags(mean, std, speed_std=0.5, direction_std=5.0, downwind_window=20)
+    assert not ok.any()
