@@ -428,7 +428,10 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str) -> np.ndarray:
     if speed is None:
         speed = np.gradient(_smooth(length, max(int(1.0 / dt), 1)), dt)
     if length is None:
-        length = np.cumsum(speed) * dt  # no absolute length: relative; the filter sees angles
+        # integrating the speed gives the length only up to an unknown constant, and a wrong
+        # radius puts the kite on the wrong sphere: say so instead
+        raise EstimationError("the log has no tether_length: the estimator needs it to place "
+                              "the kite (reel-out speed alone fixes it only up to a constant)")
     accel = np.gradient(_smooth(speed, max(int(0.5 / dt), 1)), dt)
     torque = get("winch_torque")
     u = np.empty((n, kite_model.NU))
