@@ -93,6 +93,9 @@ class EstimatorOptions:
         Tension below which the kite is not considered flying. [N]
     min_height : float
         Kite height below which the kite is not considered flying. [m]
+    low_memory_steps : int
+        Logs with more filter steps than this store measurements and results in float32
+        (half the memory; the filter and smoother compute in float64). [-]
     tether_sag : bool or "weight"
         Model the ground angles as those of the line at the ground, sagged and lagging under
         its weight and drag (True) or its weight only ("weight"), instead of the chord to
@@ -119,6 +122,7 @@ class EstimatorOptions:
     min_tether_force: float = 200.0
     min_height: float = 20.0
     tether_sag: bool | str = False
+    low_memory_steps: int = 1_000_000
 
 
 def estimate(log: FlightLog, *, system: System | None = None,
@@ -191,25 +195,28 @@ def estimate(log: FlightLog, *, system: System | None = None,
         x0, init_info = initialise(z, u, timeline, seg, log=log, system=system, p=p, Qs=Qs,
                                    Rs=Rs, dt=dt, mode=mode, opts=opts)
     S0 = np.diag(initial_std())
-    common = dict(u=u, z=z, Qs=Qs, Rs=Rs, p=p, dt=dt, angle_mask=kite_model.ANGLE_MASK,
-                  alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa, x_min=STATE_MIN,
-                  x_max=STATE_MAX, **MODEL_FUNCTIONS)
+    # long logs: float32 storage of measurements and results (the filter computes in float64)
+    dtype = np.float32 if n_total > opts.low_memory_steps else np.float64
+    common = dict(u=u, z=z.astype(dtype, copy=False), Qs=Qs, Rs=Rs, p=p, dt=dt,
+                  angle_mask=kite_model.ANGLE_MASK, alpha=opts.alpha, beta=opts.beta,
+                  kappa=opts.kappa, x_min=STATE_MIN, x_max=STATE_MAX, dtype=dtype,
+                  **MODEL_FUNCTIONS)
     mean_seg, std_seg, fmean_seg, fstd_seg, out = _run(
         x0, S0, common, n_burn=min(int(opts.burn_in_seconds / dt), len(z) - 1),
         gate_probability=opts.gate_probability, gate_mode=opts.gate_mode, smooth=opts.smooth,
         progress=progress)
 
     n = kite_model.NX
-    mean = np.full((n_total, n), np.nan)
-    std = np.full((n_total, n), np.nan)
+    mean = np.full((n_total, n), np.nan, dtype=dtype)
+    std = np.full((n_total, n), np.nan, dtype=dtype)
     mean[seg], std[seg] = mean_seg, std_seg
     nis = np.full(n_total, np.nan)
     dof = np.zeros(n_total, dtype=np.int64)
     nis[seg], dof[seg] = out["nis"], out["dof"]
     fmean = fstd = None
     if fmean_seg is not None:
-        fmean = np.full((n_total, n), np.nan)
-        fstd = np.full((n_total, n), np.nan)
+        fmean = np.full((n_total, n), np.nan, dtype=dtype)
+        fstd = np.full((n_total, n), np.nan, dtype=dtype)
         fmean[seg], fstd[seg] = fmean_seg, fstd_seg
     converged = converged_flags(mean, std, speed_std=opts.converged_speed_std,
                                 direction_std=opts.converged_direction_std, nis=nis, dof=dof,

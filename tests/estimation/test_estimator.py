@@ -153,3 +153,14 @@ def test_diverged_steps_are_not_converged():
     mean[:, 9] = -8.0  # wind towards -x
     ok = converged_flags(mean, std, speed_std=0.5, direction_std=5.0, downwind_window=20)
     assert not ok.any()
+
+
+def test_low_memory_storage_matches(pointmass_flight):
+    log = pointmass_flight.log.between(pointmass_flight.log.start,
+                                       pointmass_flight.log.start + pd.Timedelta("4min"))
+    full = _quiet_estimate(log, smooth=True)
+    low = _quiet_estimate(log, smooth=True, low_memory_steps=0)
+    assert low.mean.dtype == np.float32 and full.mean.dtype == np.float64
+    a, b = full.to_frame(), low.to_frame()
+    # float32 storage of measurements and results: wind within a few mm/s
+    assert np.nanmax(np.abs(a["wind_speed"] - b["wind_speed"])) < 0.02
