@@ -218,11 +218,15 @@ def estimate(log: FlightLog, *, system: System | None = None,
         fmean = np.full((n_total, n), np.nan, dtype=dtype)
         fstd = np.full((n_total, n), np.nan, dtype=dtype)
         fmean[seg], fstd[seg] = fmean_seg, fstd_seg
-    converged = converged_flags(mean, std, speed_std=opts.converged_speed_std,
-                                direction_std=opts.converged_direction_std, nis=nis, dof=dof,
-                                window=int(30.0 * timeline.rate),
-                                downwind_window=int(600.0 * timeline.rate))
+    flags = dict(speed_std=opts.converged_speed_std, direction_std=opts.converged_direction_std,
+                 nis=nis, dof=dof, window=int(round(30.0 * timeline.rate)),
+                 downwind_window=int(round(600.0 * timeline.rate)))
+    converged = converged_flags(mean, std, **flags)
     converged[i0:i0 + out["n_burn"]] = False
+    fconverged = None
+    if fmean is not None:
+        fconverged = converged_flags(fmean, fstd, **flags)
+        fconverged[i0:i0 + out["n_burn"]] = False
 
     runtime = _time.perf_counter() - started
     names = kite_model.MEASUREMENT_NAMES
@@ -257,7 +261,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
     }
     return EstimateResult(time=timeline.time, mean=mean, std=std, nis=nis, dof=dof,
                           converged=converged, x_axis_azimuth=log.site.x_axis_azimuth,
-                          summary=summary, filter_mean=fmean, filter_std=fstd)
+                          summary=summary, filter_mean=fmean, filter_std=fstd,
+                          filter_converged=fconverged)
 
 
 # --------------------------------------------------------------------------- pieces
@@ -556,8 +561,8 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
     Direction: the kite flies downwind of the ground station, so the wind blows along the
     mean horizontal direction of the kite over the start-up window. Speed: the ground
     anemometer (with a 1/7 power-law extrapolation to the kite height) when present, else
-    a coarse search: the forward filter runs the start-up window from each candidate speed
-    and the candidate with the lowest total NIS wins.
+    a coarse search: the forward filter runs the first minute from each candidate speed
+    (3 to 15 m/s) and the start is the median of where the healthy runs end.
     """
     names = kite_model.MEASUREMENT_NAMES
     ja = names.index("tether_azimuth")
@@ -588,20 +593,37 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
             return initial_state(z, u, wind=speed * direction, system=system, dt=dt), info
 
     candidates = np.arange(3.0, 16.1, 1.5)
-    scores = []
-    n_search = min(n_init, int(30.0 / dt))
+    scores, ends = [], []
+    n_search = min(n_init, int(60.0 / dt))
     for speed in candidates:
-        x0 = initial_state(z[:n_search], u[:n_search], wind=speed * direction, system=system, dt=dt)
+        x0 = initial_state(z[:n_search], u[:n_search], wind=speed * direction, system=system,
+                           dt=dt)
         res = run_filter(x0=x0, S0=np.diag(initial_std()), u=u[:n_search], z=z[:n_search],
                          Qs=Qs, Rs=Rs, p=p, dt=dt, angle_mask=kite_model.ANGLE_MASK,
                          alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa,
                          gate_probability=None, x_min=STATE_MIN, x_max=STATE_MAX,
                          **MODEL_FUNCTIONS)
-        score = float(np.nansum(res.nis[n_search // 3:]))
+        tail = slice(n_search // 3, None)
+        used = int(np.sum(res.dof[tail]))
+        broken = res.skipped_updates + res.nonfinite_predictions + res.skipped_predictions
+        # NIS per measurement component; a run that skipped updates or used few
+        # measurements would otherwise win by adding nothing
+        score = float(np.nansum(res.nis[tail])) / used if used else np.inf
+        if broken or used < 0.9 * int(np.sum(np.isfinite(z[:n_search][tail]))):
+            score = np.inf
         scores.append(score if np.isfinite(score) else np.inf)
-    best = float(candidates[int(np.argmin(scores))])
-    info.update({"method": "coarse search over start-up window (lowest NIS)", "speed": best,
-                 "candidates": candidates.tolist(), "scores": scores})
+        ends.append(float(np.hypot(*res.x_final[9:11])))
+    # The NIS hardly separates the candidates (the filter pulls each towards the same wind
+    # within the window), but where they end up does: start from the median end speed of
+    # the healthy runs (those within twice the best NIS).
+    scores_a = np.asarray(scores)
+    healthy = np.isfinite(scores_a) & (scores_a <= 2.0 * np.min(scores_a))
+    if not healthy.any():
+        raise EstimationError("no start-up wind speed candidate gave a healthy filter run")
+    best = float(np.median(np.asarray(ends)[healthy]))
+    info.update({"method": "coarse search over the start-up window (median end speed of "
+                           "the healthy candidate runs)", "speed": best,
+                 "candidates": candidates.tolist(), "scores": scores, "end_speeds": ends})
     return initial_state(z, u, wind=best * direction, system=system, dt=dt), info
 
 

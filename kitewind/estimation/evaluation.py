@@ -110,7 +110,7 @@ def _moving_average(values: np.ndarray, window: int) -> np.ndarray:
         return values
     ok = np.isfinite(values)
     v = np.where(ok, values, 0.0)
-    kernel = np.ones(window)
+    kernel = np.ones(min(window, values.size))  # "same" returns max(N, window) samples
     num = np.convolve(v, kernel, mode="same")
     den = np.convolve(ok.astype(float), kernel, mode="same")
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -121,15 +121,15 @@ def time_to_threshold(seconds: np.ndarray, error: np.ndarray, *, start: float,
                       end: float, threshold: float, hold: float) -> float:
     """Time after ``start`` until ``|error|`` drops below ``threshold`` and stays there.
 
-    "Stays" means for ``hold`` seconds or until ``end``, whichever comes first. Returns NaN
-    when that never happens. [s]
+    "Stays" means for at least ``hold`` seconds; a run that the end of the segment cuts
+    shorter does not count. Returns NaN when that never happens. [s]
     """
     sel = (seconds >= start) & (seconds < end)
     t = seconds[sel]
     bad = ~(np.abs(error[sel]) < threshold)
     if t.size == 0:
         return float("nan")
-    # time of the last "bad" sample before each point: scan for the first good run >= hold
+    # the first run of good samples that lasts at least ``hold``
     run_start = None
     for ti, b in zip(t, bad, strict=True):
         if b:
@@ -137,10 +137,8 @@ def time_to_threshold(seconds: np.ndarray, error: np.ndarray, *, start: float,
             continue
         if run_start is None:
             run_start = ti
-        if ti - run_start >= hold or ti >= t[-1]:
+        if ti - run_start >= hold:
             return float(run_start - start)
-    if run_start is not None:
-        return float(run_start - start)
     return float("nan")
 
 
@@ -148,11 +146,11 @@ def detect_changes(truth: pd.DataFrame, *, speed_jump: float = 1.5,
                    direction_jump: float = 10.0, window: float = 60.0) -> list[pd.Timestamp]:
     """Times where the turbulence-free wind at the kite steps.
 
-    Compares consecutive ``window``-long means of ``wind_speed_mean`` and
-    ``wind_direction_mean``; a jump larger than ``speed_jump`` [m/s] or ``direction_jump``
-    [deg] marks a change at the start of the later window. The windows are long enough
-    that the kite's climb and descent through a sheared profile within a pumping cycle
-    (a few tenths of a m/s) does not count as a change. [UTC]
+    Compares the ``window``-long means of ``wind_speed_mean`` and ``wind_direction_mean``
+    on either side of each window; a jump larger than ``speed_jump`` [m/s] or
+    ``direction_jump`` [deg] marks a change where the wind first passes half-way. The
+    windows are long enough that the kite's climb and descent through a sheared profile
+    within a pumping cycle (a few tenths of a m/s) does not count as a change. [UTC]
     """
     if "wind_speed_mean" not in truth.columns:
         return []
@@ -171,18 +169,28 @@ def detect_changes(truth: pd.DataFrame, *, speed_jump: float = 1.5,
         mean_dir = np.degrees(np.arctan2(np.bincount(bins, np.sin(direction), minlength=n_bins),
                                          np.bincount(bins, np.cos(direction), minlength=n_bins)))
     changes: list[pd.Timestamp] = []
-    for b in range(1, n_bins):
-        if count[b] < 0.5 * count[b - 1]:
+    # compare the windows either side of window b, so that a step inside b (which mixes
+    # the old and the new wind) shows its full size
+    for b in range(1, n_bins - 1):
+        lo, hi = b - 1, b + 1
+        if count[hi] < 0.5 * count[lo]:
             continue  # a short last window
-        if (abs(mean_speed[b] - mean_speed[b - 1]) > speed_jump
-                or abs(wrap_degrees(mean_dir[b] - mean_dir[b - 1])) > direction_jump):
-            # the step lies in the later window or at its start: take the time where the
-            # speed or direction crosses half-way between the two window means
-            sel = np.flatnonzero((bins == b - 1) | (bins == b))
-            half_s = 0.5 * (mean_speed[b] + mean_speed[b - 1])
-            up = mean_speed[b] > mean_speed[b - 1]
-            crossed = sel[(speed[sel] > half_s) == up]
-            changes.append(t[crossed[0]] if crossed.size else t[sel[0]])
+        d_speed = mean_speed[hi] - mean_speed[lo]
+        turn = float(wrap_degrees(mean_dir[hi] - mean_dir[lo]))
+        if abs(d_speed) <= speed_jump and abs(turn) <= direction_jump:
+            continue
+        # the first sample past half-way (of the speed, or of the direction when only the
+        # direction jumps)
+        sel = np.flatnonzero((bins >= lo) & (bins <= hi))
+        if abs(d_speed) > speed_jump:
+            half = 0.5 * (mean_speed[hi] + mean_speed[lo])
+            crossed = sel[(speed[sel] > half) == (d_speed > 0)]
+        else:
+            rel = wrap_degrees(np.degrees(direction[sel]) - mean_dir[lo])
+            crossed = sel[np.sign(turn) * rel > 0.5 * abs(turn)]
+        when = t[crossed[0]] if crossed.size else t[sel[0]]
+        if not changes or (when - changes[-1]).total_seconds() > 2 * window:
+            changes.append(when)
     return changes
 
 
@@ -254,7 +262,7 @@ def evaluate(result: pd.DataFrame, truth: pd.DataFrame, *,
                           "ref_dir": aligned[ref_d].to_numpy(), "ok": converged}, index=t)
     windows = []
     for start, grp in frame.groupby(frame.index.floor("10min")):
-        g = grp[grp["ok"]]
+        g = grp[grp["ok"]].dropna()  # estimate and reference over the same samples
         if len(g) < 0.5 * 600.0 / dt:
             continue
         windows.append({
@@ -276,7 +284,11 @@ def evaluate(result: pd.DataFrame, truth: pd.DataFrame, *,
     e_dir = _moving_average(wrap_degrees(est_dir - aligned[ref_d].to_numpy()), n_smooth)
     if changes is None:
         changes = detect_changes(truth)
-    marks = [0.0] + [(c - t[0]).total_seconds() for c in changes if t[0] <= c <= t[-1]]
+    marks = [0.0]
+    for c in sorted(changes):
+        sec = (c - t[0]).total_seconds()
+        if t[0] <= c <= t[-1] and sec - marks[-1] > thresholds.hold:
+            marks.append(sec)
     ends = marks[1:] + [secs[-1] + dt]
     conv = []
     for start, end in zip(marks, ends, strict=True):

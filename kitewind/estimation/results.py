@@ -85,6 +85,9 @@ class EstimateResult:
         Setup, measurements used, rejections, runtime and other facts of the run.
     filter_mean, filter_std : ndarray, optional
         Forward-filter means and standard deviations when the smoother ran.
+    filter_converged : ndarray of bool, optional
+        The converged flag of the forward filter's own estimate (it cannot see the future,
+        so it converges later than the smoother).
     """
 
     time: pd.DatetimeIndex
@@ -97,6 +100,7 @@ class EstimateResult:
     summary: dict[str, Any] = field(default_factory=dict)
     filter_mean: np.ndarray | None = None
     filter_std: np.ndarray | None = None
+    filter_converged: np.ndarray | None = None
 
     def to_frame(self, *, which: str = "best") -> pd.DataFrame:
         """The results table (``docs/results-format.md``).
@@ -106,11 +110,12 @@ class EstimateResult:
         which : {"best", "filter"}
             ``best`` is the smoothed estimate when it exists, else the filter's.
         """
+        mean, std, converged = self.mean, self.std, self.converged
         if which == "filter" and self.filter_mean is not None:
             mean, std = self.filter_mean, self.filter_std
-        else:
-            mean, std = self.mean, self.std
-        return results_frame(self.time, mean, std, nis=self.nis, converged=self.converged,
+            if self.filter_converged is not None:
+                converged = self.filter_converged
+        return results_frame(self.time, mean, std, nis=self.nis, converged=converged,
                              x_axis_azimuth=self.x_axis_azimuth)
 
     def write(self, path: str | Path) -> list[Path]:

@@ -164,3 +164,16 @@ def test_low_memory_storage_matches(pointmass_flight):
     a, b = full.to_frame(), low.to_frame()
     # float32 storage of measurements and results: wind within a few mm/s
     assert np.nanmax(np.abs(a["wind_speed"] - b["wind_speed"])) < 0.02
+
+
+def test_coarse_speed_search_without_anemometer(pointmass_flight):
+    log = pointmass_flight.log
+    no_anemometer = FlightLog(streams={k: v for k, v in log.streams.items()
+                                       if k != "anemometer"}, site=log.site, system=log.system)
+    res = _quiet_estimate(no_anemometer, smooth=False)
+    init = res.summary["initialisation"]
+    assert init["method"].startswith("coarse search")
+    true_speed = float(pointmass_flight.truth["wind_speed_mean"].iloc[:3000].mean())
+    # the chosen candidate is the grid point (1.5 m/s spacing) nearest the truth, or its
+    # neighbour
+    assert abs(init["speed"] - true_speed) <= 1.5 + 0.75

@@ -123,3 +123,22 @@ def test_results_round_trip(tmp_path, suffix):
 def test_thresholds_defaults():
     th = Thresholds()
     assert (th.wind_speed, th.wind_direction) == (0.5, 5.0)
+
+
+def test_detect_direction_only_change_once():
+    t = pd.date_range("2024-01-01", periods=6000, freq="100ms", tz="UTC")
+    n = np.arange(6000)
+    truth = pd.DataFrame({"wind_speed_mean": 8.0,
+                          "wind_direction_mean": np.radians(np.where(n < 3300, 270.0, 290.0))},
+                         index=t)
+    changes = detect_changes(truth)
+    assert len(changes) == 1
+    assert abs((changes[0] - t[3300]).total_seconds()) <= 1.0
+
+
+def test_short_results_and_hold_at_the_end():
+    # fewer samples than the smoothing window must not break the convergence time
+    res, truth = _synthetic(n=50, rate=1.0)
+    out = evaluate(res.to_frame(), truth)
+    # 50 s of perfect estimate is shorter than the 60 s hold: not "converged"
+    assert np.isnan(out["convergence"][0]["wind_speed_seconds"])
