@@ -39,7 +39,19 @@ def command(
     """
     from ..data_formats import load_system, read_log
     from ..estimation import estimate
+    from ..exceptions import ConfigurationError
 
+    if output.suffix.lower() not in (".parquet", ".csv"):
+        raise ConfigurationError(f"{output}: results are written as .parquet or .csv")
+    if not output.parent.is_dir():
+        raise ConfigurationError(f"{output.parent}: output folder does not exist")
+    if log_format is None and log.is_file():
+        from ..data_formats import detect_lidar_format
+
+        kind = detect_lidar_format(log)
+        if kind is not None:
+            raise ConfigurationError(f"{log}: this is a lidar file ({kind}), not a flight log; "
+                                     "lidar files go to kitewind report --lidar")
     flight = read_log(log, format=log_format)
     sys_obj = load_system(system) if system else None
     with progress_bar("estimating") as progress:

@@ -11,8 +11,10 @@ import typer
 from ._common import handle_errors
 
 
-def _fmt(value, unit: str, digits: int = 2) -> str:
-    return "n/a" if value is None else f"{value:.{digits}f} {unit}"
+def _fmt(value, unit: str, digits: int = 2, missing: str = "n/a") -> str:
+    if value is None or value != value:  # None or NaN
+        return missing
+    return f"{value:.{digits}f} {unit}"
 
 
 @handle_errors
@@ -37,20 +39,23 @@ def command(
     from ..exceptions import FormatError
 
     frame, _ = read_results(result)
+    if not truth.is_file():
+        raise FileNotFoundError(2, "No such file", str(truth))
     try:
         truth_frame = (pd.read_parquet(truth) if truth.suffix.lower() == ".parquet"
-                       else pd.read_csv(truth, parse_dates=["time"]))
+                       else pd.read_csv(truth))
     except (OSError, ValueError) as exc:
-        if isinstance(exc, FileNotFoundError):
-            raise
-        raise FormatError(f"{truth}: cannot read truth table: {exc}") from exc
+        raise FormatError(f"{truth}: not a truth table (Parquet or CSV from kitewind "
+                          f"simulate --truth)") from exc
     if "time" not in truth_frame.columns:
-        raise FormatError(f"{truth}: truth table has no 'time' column")
+        raise FormatError(f"{truth}: not a truth table (no 'time' column)")
     truth_frame["time"] = pd.to_datetime(truth_frame["time"], utc=True)
     out = evaluate(frame, truth_frame, thresholds=Thresholds(wind_speed=speed_threshold,
                                                              wind_direction=direction_threshold))
     if as_json:
-        typer.echo(json.dumps(out, indent=2, default=str))
+        from ..estimation.results import _jsonable
+
+        typer.echo(json.dumps(_jsonable(out), indent=2, default=str, allow_nan=False))
         return
     ref = "mean" if "wind_speed_mean" in out else "instantaneous"
     ws, wd = out[f"wind_speed_{ref}"], out[f"wind_direction_{ref}"]
@@ -69,6 +74,7 @@ def command(
                  f", max |direction error| {_fmt(tm['max_abs_direction_error'], 'deg')}"
                  f" over {len(tm['windows'])} windows")
     for c in out["convergence"]:
-        lines.append(f"converged after {c['after']}: speed {_fmt(c['wind_speed_seconds'], 's', 0)}"
-                     f", direction {_fmt(c['wind_direction_seconds'], 's', 0)}")
+        lines.append(f"converged after {c['after']}: speed "
+                     f"{_fmt(c['wind_speed_seconds'], 's', 0, 'never')}, direction "
+                     f"{_fmt(c['wind_direction_seconds'], 's', 0, 'never')}")
     typer.echo("\n".join(lines))

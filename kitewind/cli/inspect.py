@@ -104,7 +104,7 @@ def _text(summary: dict[str, Any]) -> str:
         f"system:    {system['name']}  kite {system['kite_mass']:g} kg, "
         f"{system['kite_area']:g} m^2  tether {system['tether_diameter'] * 1000:g} mm"
     )
-    lines.append("streams:")
+    lines.append("streams:                rate      samples  gaps; per variable: share of NaN")
     for name, s in summary["streams"].items():
         rate = f"{s['rate_hz']:g} Hz" if s["rate_hz"] else "-"
         gaps = s["gaps"]
@@ -112,7 +112,7 @@ def _text(summary: dict[str, Any]) -> str:
                     if gaps["count"] else "no gaps")
         lines.append(f"  {name:<18} {rate:>10}  {s['samples']:>9} samples  {gap_text}")
         for column, share in s["nan_share"].items():
-            lines.append(f"      {column:<28} NaN {100 * share:6.2f} %")
+            lines.append(f"      {column:<28} NaN share {100 * share:6.2f} %")
     if "truncated" in summary:
         t = summary["truncated"]
         lines.append(f"truncated: lost {t['bytes_lost']} of {t['bytes_total']} bytes after "
@@ -125,8 +125,9 @@ def _text(summary: dict[str, Any]) -> str:
 
 @handle_errors
 def command(
-    log: Annotated[Path, typer.Argument(help="Flight log: .mcap, .csv, or a folder of "
-                                             "Kitepower cycle CSVs.")],
+    log: Annotated[Path, typer.Argument(help="Flight log (.mcap, .csv, or a folder of "
+                                             "Kitepower cycle CSVs) or lidar file (.sta, "
+                                             ".rtd, ZephIR or tidy CSV).")],
     json_output: Annotated[bool, typer.Option("--json", help="Print one JSON object "
                                                             "(SI units: s, Hz, rad, m).")] = False,
     format: Annotated[  # noqa: A002

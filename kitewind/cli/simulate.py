@@ -56,6 +56,9 @@ def command(
     if truth is not None and truth.suffix.lower() != ".parquet":
         raise ConfigurationError(f"--truth writes Parquet; give a .parquet path, not "
                                  f"{truth.name!r}")
+    for target in (output, truth, lidar):
+        if target is not None and not target.parent.is_dir():
+            raise ConfigurationError(f"{target.parent}: output folder does not exist")
     with progress_bar("simulating") as progress:
         sim = simulate(
             scenario, fidelity=fidelity, duration=duration, seed=seed, progress=progress,

@@ -276,7 +276,8 @@ def infer_period(stamps: pd.DatetimeIndex, *, default: pd.Timedelta | None = Non
     if len(stamps) < 2:
         fallback = default if default is not None else pd.Timedelta(minutes=10)
         warnings.warn(
-            f"only {len(stamps)} time stamp(s): averaging period assumed {fallback}",
+            f"only {len(stamps)} time stamp(s): averaging period assumed "
+            f"{fallback.total_seconds() / 60:g} min",
             KitewindWarning,
             stacklevel=3,
         )

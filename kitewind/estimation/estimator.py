@@ -94,7 +94,8 @@ class EstimatorOptions:
     min_height : float
         Kite height below which the kite is not considered flying. [m]
     low_memory_steps : int
-        Logs with more filter steps than this store measurements and results in float32
+        Logs with more steps on the filter clock than this store measurements and results
+        in float32
         (half the memory; the filter and smoother compute in float64). [-]
     tether_sag : bool or "weight"
         Model the ground angles as those of the line at the ground, sagged and lagging under
@@ -149,9 +150,9 @@ def estimate(log: FlightLog, *, system: System | None = None,
     Raises
     ------
     ConfigurationError
-        On an unknown option or setup.
+        On an unknown option or setup, or a log without tether angles.
     EstimationError
-        If the log has no flying part or lacks the measurements every setup needs.
+        If the log has no flying part, no tether length, or too few angle samples to start.
     """
     try:
         opts = EstimatorOptions(**options)

@@ -229,7 +229,9 @@ def evaluate(result: pd.DataFrame, truth: pd.DataFrame, *,
                  else np.ones(len(result), dtype=bool))
     est_speed = result["wind_speed"].to_numpy(dtype=float)
     est_dir = result["wind_direction"].to_numpy(dtype=float)
-    out: dict = {"samples": int(len(result)), "converged_share": float(converged.mean())}
+    flying = np.isfinite(est_speed)
+    out: dict = {"samples": int(flying.sum()),
+                 "converged_share": float(converged[flying].mean()) if flying.any() else 0.0}
 
     def stats(err: np.ndarray, mask: np.ndarray) -> dict:
         e = err[mask & np.isfinite(err)]
@@ -263,7 +265,7 @@ def evaluate(result: pd.DataFrame, truth: pd.DataFrame, *,
     windows = []
     for start, grp in frame.groupby(frame.index.floor("10min")):
         g = grp[grp["ok"]].dropna()  # estimate and reference over the same samples
-        if len(g) < 0.5 * 600.0 / dt:
+        if len(g) < 0.8 * 600.0 / dt:  # as the report's coverage threshold
             continue
         windows.append({
             "start": start.isoformat(),

@@ -65,7 +65,7 @@ def resolve_setup(name: str, available: set[str] | frozenset[str]) -> SetupSelec
     Raises
     ------
     ConfigurationError
-        If the setup is unknown or none of its ground channels is available.
+        If the setup is unknown or the log has neither tether angle.
     """
     if name not in SETUPS:
         raise ConfigurationError(f"unknown setup {name!r}; choose one of {', '.join(SETUPS)}")

@@ -110,7 +110,8 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
     from .truth import truth_table
 
     if fidelity not in FIDELITIES:
-        raise ConfigurationError(f"unknown fidelity {fidelity!r}; choose one of {FIDELITIES}")
+        raise ConfigurationError(
+            f"unknown fidelity {fidelity!r}; choose one of {', '.join(FIDELITIES)}")
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     sc = sc.with_overrides(wind_speed=wind_speed, wind_direction=wind_direction,
                            turbulence=turbulence, shear_exponent=shear_exponent,

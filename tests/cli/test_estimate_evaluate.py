@@ -46,3 +46,10 @@ def test_estimate_bad_input_is_one_line(tmp_path):
     res = CliRunner().invoke(app, ["evaluate", str(tmp_path / "missing.parquet"), "--truth",
                                    str(bad)])
     assert res.exit_code == 1
+
+
+def test_estimate_checks_the_output_folder_first(tmp_path):
+    res = CliRunner().invoke(app, ["estimate", str(tmp_path / "whatever.mcap"), "-o",
+                                   str(tmp_path / "no" / "such" / "dir" / "x.parquet")])
+    assert res.exit_code == 1
+    assert "output folder does not exist" in res.stderr
