@@ -68,7 +68,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fidelity", nargs="+", default=["point", "rigid"])
     parser.add_argument("--speeds", nargs="+", type=float, default=[6.0, 8.0, 11.0])
-    parser.add_argument("--duration", type=float, default=1200.0)
+    parser.add_argument("--duration", type=float, default=1800.0)
     parser.add_argument("--setups", nargs="+", default=["ground", "airborne", "gps"])
     parser.add_argument("--no-step", action="store_true")
     parser.add_argument("--seed", type=int, default=0)
@@ -80,7 +80,7 @@ def main() -> None:
         for speed in args.speeds:
             rows += run_case(fid, "steady", speed, args.duration, args.setups, args.seed)
         if not args.no_step:
-            rows += run_case(fid, "step", None, 900.0, args.setups, args.seed)
+            rows += run_case(fid, "step", None, 1200.0, args.setups, args.seed)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)
