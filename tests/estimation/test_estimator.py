@@ -44,9 +44,20 @@ def test_ground_setup_converges_and_is_consistent(ground_result, pointmass_fligh
     # instantaneous error includes the shear the single wind state does not follow)
     assert ev["wind_speed_mean"]["rmse"] < 0.5
     assert ev["wind_direction_mean"]["rmse"] < 2.5
-    # the product's figure: ten-minute means (docs/validation.md states the full-rate runs)
-    assert abs(ev["ten_minute"]["windows"][0]["speed_error"]) < 0.3
-    assert abs(ev["ten_minute"]["windows"][0]["direction_error"]) < 2.0
+    # the product's figure is a ten-minute mean (docs/validation.md states the full-rate
+    # runs); this flight is shorter than a window at 80 % coverage, so take the mean over
+    # its converged part
+    from kitewind.estimation.evaluation import align_truth, vector_mean_direction, wrap_degrees
+
+    truth = align_truth(frame, pointmass_flight.truth)
+    ok = frame["converged"].to_numpy()
+    speed_error = (frame["wind_speed"].to_numpy()[ok].mean()
+                   - truth["wind_speed_mean"].to_numpy()[ok].mean())
+    direction_error = wrap_degrees(
+        vector_mean_direction(frame["wind_direction"].to_numpy()[ok])
+        - vector_mean_direction(truth["wind_direction_mean"].to_numpy()[ok]))
+    assert abs(speed_error) < 0.3
+    assert abs(direction_error) < 2.0
 
 
 def test_smoother_beats_filter(ground_result, pointmass_flight):
