@@ -21,7 +21,7 @@ from ..data_formats.flightlog import FlightLog
 from ..data_formats.systems import System
 from ..data_formats.timeline import Timeline, build_timeline
 from ..exceptions import ConfigurationError, EstimationError, KitewindWarning
-from .results import EstimateResult
+from .results import EstimateResult, wind_direction_from, wind_vector_from
 from .setups import SOURCE_VARIABLE, resolve_setup
 from .smoother import run_smoother
 from .srukf import run_filter
@@ -188,10 +188,10 @@ def estimate(log: FlightLog, *, system: System | None = None,
     Qs = process_noise_sqrt(system, rate=timeline.rate)
 
     if opts.initial_wind is not None:
-        x0 = initial_state(z, u, wind=_wind_from_option(opts.initial_wind, log), system=system,
-                           dt=dt)
+        wind0 = wind_vector_from(*opts.initial_wind, log.site.x_axis_azimuth)
+        x0 = initial_state(z, u, wind=wind0, system=system, dt=dt)
         init_info = {"method": "given", "speed": opts.initial_wind[0],
-                     "direction_deg": math.degrees(opts.initial_wind[1])}
+                     "direction_deg": math.degrees(opts.initial_wind[1]) % 360.0}
     else:
         x0, init_info = initialise(z, u, timeline, seg, log=log, system=system, p=p, Qs=Qs,
                                    Rs=Rs, dt=dt, mode=mode, opts=opts)
@@ -500,12 +500,6 @@ def initial_std() -> np.ndarray:
     return np.array([2.0] * 3 + [3.0] * 3 + [5.0] * 3 + [3.0] * 2 + [0.3, 0.05, 0.2])
 
 
-def _wind_from_option(initial_wind: tuple[float, float], log: FlightLog) -> np.ndarray:
-    speed, direction = initial_wind
-    gamma = log.site.x_axis_azimuth - direction + math.pi
-    return np.array([speed * math.cos(gamma), speed * math.sin(gamma)])
-
-
 def _first_position(z: np.ndarray, u: np.ndarray, k: int) -> np.ndarray:
     names = kite_model.MEASUREMENT_NAMES
     jl, je, ja = (names.index(n) for n in ("tether_length", "tether_elevation", "tether_azimuth"))
@@ -579,8 +573,8 @@ def initialise(z, u, timeline: Timeline, seg: slice, *, log: FlightLog, system: 
     cy = np.mean(np.cos(el[ok]) * np.sin(az[ok]))
     gamma = math.atan2(cy, cx)
     direction = np.array([math.cos(gamma), math.sin(gamma)])
-    info: dict = {"direction_deg": float(math.degrees(
-        (log.site.x_axis_azimuth - gamma + math.pi) % (2 * math.pi))),
+    info: dict = {"direction_deg": float(math.degrees(wind_direction_from(
+        direction[0], direction[1], log.site.x_axis_azimuth))),
         "direction_method": "mean downwind azimuth of the kite"}
 
     height = float(np.nanmedian(np.sin(el[ok])) * np.nanmedian(
