@@ -21,6 +21,15 @@ def kitepower_folder() -> Path:
 
 
 @pytest.fixture(scope="session")
+def windcube_dir() -> Path:
+    """The real WINDCUBE files of ../shared/data/windcube (skips when absent)."""
+    path = SHARED / "data" / "windcube"
+    if not path.is_dir():
+        pytest.skip("shared WINDCUBE data not available")
+    return path
+
+
+@pytest.fixture(scope="session")
 def pointmass_flight():
     """Eight simulated minutes of a pumping flight, point-mass fidelity, 7 m/s, 5 % TI."""
     from kitewind.simulation.api import simulate

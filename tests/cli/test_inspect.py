@@ -111,23 +111,12 @@ def test_inspect_truncated_mcap_warns_and_reports_loss(tmp_path):
     assert "truncated: lost" in result.stdout
 
 
-def test_inspect_reads_lidar_files(tmp_path):
-    import json as _json
-
-    from typer.testing import CliRunner as _Runner
-
-    from kitewind.cli.main import app as _app
-    from tests.conftest import SHARED
-
-    sta = SHARED / "data" / "windcube" / "WLS7-164_2016_11_24__00_00_00.sta"
-    if not sta.exists():
-        import pytest as _pytest
-
-        _pytest.skip("../shared/data/windcube is not available")
-    res = _Runner().invoke(_app, ["inspect", str(sta)])
+def test_inspect_reads_lidar_files(windcube_dir):
+    sta = windcube_dir / "WLS7-164_2016_11_24__00_00_00.sta"
+    res = CliRunner().invoke(app, ["inspect", str(sta)])
     assert res.exit_code == 0, res.output
     assert "windcube_sta" in res.stdout and "600" in res.stdout
-    res = _Runner().invoke(_app, ["inspect", "--json", str(sta)])
-    data = _json.loads(res.stdout)
+    res = CliRunner().invoke(app, ["inspect", "--json", str(sta)])
+    data = json.loads(res.stdout)
     assert data["labelling"] == "end" and data["averaging_period_s"] == 600.0
     assert len(data["heights"]) == 10

@@ -25,14 +25,6 @@ REPO = Path(__file__).resolve().parents[2]
 EDGE = REPO / "tests" / "data" / "lidar"
 
 
-@pytest.fixture
-def windcube_dir() -> Path:
-    path = (REPO / ".." / "shared" / "data" / "windcube").resolve()
-    if not path.is_dir():
-        pytest.skip("shared WINDCUBE data not available")
-    return path
-
-
 @pytest.mark.parametrize(
     ("name", "expected"),
     [

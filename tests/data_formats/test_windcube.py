@@ -17,14 +17,6 @@ REPO = Path(__file__).resolve().parents[2]
 EDGE = REPO / "tests" / "data" / "lidar"
 
 
-@pytest.fixture
-def windcube_dir() -> Path:
-    path = (REPO / ".." / "shared" / "data" / "windcube").resolve()
-    if not path.is_dir():
-        pytest.skip("shared WINDCUBE data not available")
-    return path
-
-
 def test_v2_sta_real_file(windcube_dir: Path) -> None:
     p = read_windcube_sta(windcube_dir / "WLS7-164_2016_11_24__00_00_00.sta")
     assert p.format == "windcube_sta"
