@@ -21,7 +21,7 @@ from ..data_formats.flightlog import FlightLog
 from ..data_formats.systems import System
 from ..data_formats.timeline import Timeline, build_timeline
 from ..exceptions import ConfigurationError, EstimationError, KitewindWarning
-from .results import EstimateResult, wind_direction_from, wind_vector_from
+from .results import EstimateResult, wind_direction_from, wind_std, wind_vector_from
 from .setups import SOURCE_VARIABLE, resolve_setup
 from .smoother import run_smoother
 from .srukf import run_filter
@@ -636,11 +636,7 @@ def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
     innovations and the physics tell.
     """
     wx, wy = mean[:, 9], mean[:, 10]
-    sx, sy = std[:, 9], std[:, 10]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        speed = np.hypot(wx, wy)
-        s_speed = np.sqrt((wx * sx) ** 2 + (wy * sy) ** 2) / speed
-        s_dir = np.degrees(np.sqrt((wy * sx) ** 2 + (wx * sy) ** 2) / speed**2)
+    s_speed, s_dir = wind_std(mean, std)
     ok = (s_speed < speed_std) & (s_dir < direction_std)
     ok &= np.isfinite(mean[:, 9]) & (mean[:, 2] > 0.0)
     # the kite flies downwind of the station: a wind that blows towards the station

@@ -144,31 +144,40 @@ class EstimateResult:
         return [path, summary_path]
 
 
+def wind_std(mean: np.ndarray, std: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Standard deviations of wind speed [m/s] and direction [deg] from the state's.
+
+    First-order propagation of the ``wind_x``/``wind_y`` deviations, their correlation
+    neglected: ``s_U = sqrt((w_x s_x)^2 + (w_y s_y)^2) / U`` and
+    ``s_dir = sqrt((w_y s_x)^2 + (w_x s_y)^2) / U^2``.
+    """
+    wx, wy = mean[:, 9], mean[:, 10]
+    sx, sy = std[:, 9], std[:, 10]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        speed = np.hypot(wx, wy)
+        s_speed = np.sqrt((wx * sx) ** 2 + (wy * sy) ** 2) / speed
+        s_dir = np.degrees(np.sqrt((wy * sx) ** 2 + (wx * sy) ** 2) / speed**2)
+    return s_speed, s_dir
+
+
 def results_frame(time: pd.DatetimeIndex, mean: np.ndarray, std: np.ndarray, *,
                   nis: np.ndarray, converged: np.ndarray, x_axis_azimuth: float) -> pd.DataFrame:
     """Build the results table from state means and standard deviations.
 
     Notes
     -----
-    Wind speed and direction standard deviations are first-order propagations of the
-    ``wind_x``/``wind_y`` standard deviations, neglecting their correlation:
-    ``s_U = sqrt((w_x s_x)^2 + (w_y s_y)^2) / U`` and
-    ``s_dir = sqrt((w_y s_x)^2 + (w_x s_y)^2) / U^2``.
+    Wind speed and direction standard deviations: :func:`wind_std`.
     """
     cols: dict[str, Any] = {"time": pd.DatetimeIndex(time)}
     for j, name in enumerate(STATE_COLUMNS):
         cols[name] = mean[:, j]
     cols["height"] = mean[:, 2]
     wx, wy = mean[:, 9], mean[:, 10]
-    sx, sy = std[:, 9], std[:, 10]
-    speed = np.hypot(wx, wy)
-    cols["wind_speed"] = speed
+    cols["wind_speed"] = np.hypot(wx, wy)
     cols["wind_direction"] = np.degrees(wind_direction_from(wx, wy, x_axis_azimuth))
     for j, name in enumerate(STATE_COLUMNS):
         cols[f"{name}_std"] = std[:, j]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cols["wind_speed_std"] = np.sqrt((wx * sx) ** 2 + (wy * sy) ** 2) / speed
-        cols["wind_direction_std"] = np.degrees(np.sqrt((wy * sx) ** 2 + (wx * sy) ** 2) / speed**2)
+    cols["wind_speed_std"], cols["wind_direction_std"] = wind_std(mean, std)
     cols["nis"] = nis
     cols["converged"] = np.asarray(converged, dtype=bool)
     return pd.DataFrame(cols)
