@@ -613,7 +613,9 @@ def _parse_mcap(data: bytes | BinaryIO, *, source: str) -> FlightLog:
         last = (pd.Timestamp(collector.last_time, unit="ns", tz="UTC").isoformat()
                 if collector.last_time is not None else "the start")
         detail = ""
-        if span is not None and span[1] >= span[0] > 0:
+        # a damaged chunk header may hold any 64-bit times: only quote ones pandas can show
+        if (span is not None and span[1] >= span[0] > 0
+                and span[1] <= pd.Timestamp.max.value):
             detail = (f"; the damaged chunk held samples from "
                       f"{pd.Timestamp(span[0], unit='ns', tz='UTC').isoformat()} to "
                       f"{pd.Timestamp(span[1], unit='ns', tz='UTC').isoformat()} "
