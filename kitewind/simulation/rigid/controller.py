@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ControllerConfig", "ControllerOutput", "PumpingController"]
+__all__ = ["KCU_CONTROLLER", "ControllerConfig", "ControllerOutput", "PumpingController"]
 
 
 def _wrap(a: float) -> float:
@@ -68,6 +68,10 @@ class ControllerConfig:
         Steering input during the turns. [-]
     transition_steering : float
         Steering limit while powering up for reel-out. [-]
+    depowered_steering : float
+        Steering limit at full depower; the limit falls linearly from 1 at depower 0 (a KCU
+        that lengthens both steering lines to depower must not slacken one of them by
+        steering hard as well). [-]
     loops : {"down", "up"}
         Direction of the turns at the sides of the figure-eight: ``"down"`` (the kite
         climbs on the legs and turns toward the ground, gaining speed from gravity; the
@@ -113,6 +117,7 @@ class ControllerConfig:
     heading_rate_gain: float = 0.25
     turn_input: float = 0.8
     transition_steering: float = 0.6
+    depowered_steering: float = 1.0
     loops: str = "down"
     centre_gain: float = 2.0
     minimum_elevation: float = math.radians(18.0)
@@ -130,6 +135,41 @@ class ControllerConfig:
     reference_wind: float = 7.0
     winch_acceleration: float = 2.0
     wind_filter_time: float = 60.0
+
+    @classmethod
+    def for_topology(cls, topology: str = "three-line", **overrides: object) -> ControllerConfig:
+        """Defaults for a rigid-body topology (:data:`KCU_CONTROLLER` for ``"kcu"``), then
+        ``overrides`` (a scenario's ``controller`` mapping).
+
+        Raises
+        ------
+        TypeError
+            On an unknown field.
+        """
+        base = dict(KCU_CONTROLLER) if topology == "kcu" else {}
+        base.update(overrides)
+        return cls(**base)
+
+
+#: Controller defaults for the Kitepower topology (a 20 m^2, 36 kg wing-and-KCU on one line):
+#: a longer stroke, a stiffer reel-out law for its larger pull, reel-in tensions that carry
+#: the KCU's weight, and the KCU's steering-line travel (``line_difference``: 1.5 m rolls the
+#: wing about 12 deg against the bridle; ``depower_offset``: lengthening both steering lines
+#: by 0.45 m pitches it about 12 deg nose-down).
+KCU_CONTROLLER: dict[str, object] = {
+    "length_min": 200.0,
+    "length_max": 330.0,
+    "line_difference": 1.5,
+    "depower_offset": 0.8,
+    "elevation": math.radians(35.0),
+    "loops": "up",
+    "depowered_steering": 0.4,
+    "reel_out_gain": 500.0,
+    "reel_out_force": (300.0, 10000.0),
+    "reel_in_speed": 6.0,
+    "tension_floor": 800.0,
+    "reel_in_force": (1000.0, 2500.0),
+}
 
 
 @dataclass
@@ -290,7 +330,8 @@ class PumpingController:
             u_cmd = heading_law(0.0)
         self.mode = mode
         # actuator rate limits
-        u_cmd = max(-1.0, min(1.0, u_cmd))
+        u_max = 1.0 - (1.0 - c.depowered_steering) * out.depower
+        u_cmd = max(-u_max, min(u_max, u_cmd))
         du = c.steering_rate * dt
         out.steering += max(-du, min(du, u_cmd - out.steering))
         dp = c.depower_rate * dt

@@ -41,6 +41,18 @@ from .dynamics import (
     rotation,
     state_size,
 )
+from .kcu import (
+    D_BRIDLE,
+    D_KCU_SIZE,
+    D_KCU_VA,
+    actuator_index,
+    kcu_drum_index,
+    kcu_energy,
+    kcu_index,
+    kcu_integrate,
+    kcu_node_index,
+    kcu_state_size,
+)
 
 __all__ = ["RigidSimulator", "SimulationDiverged", "simulate_rigid"]
 
@@ -55,7 +67,7 @@ class SimulationDiverged(KitewindError, RuntimeError):
 
 
 class RigidSimulator:
-    """Step-wise rigid-body simulation of a pumping three-line kite.
+    """Step-wise rigid-body simulation of a pumping kite (either topology of the config).
 
     Parameters
     ----------
@@ -63,8 +75,9 @@ class RigidSimulator:
         The wind the kite and every tether node fly in.
     config : RigidKiteConfig
         Physical parameters.
-    controller : ControllerConfig
-        Pumping-cycle controller settings.
+    controller : ControllerConfig, optional
+        Pumping-cycle controller settings (default: the topology's,
+        :meth:`ControllerConfig.for_topology`).
     output_rate : float
         Rate of the controller and of the recorded samples. [Hz]
     start_length : float, optional
@@ -78,7 +91,8 @@ class RigidSimulator:
                  start_length: float | None = None, start_time: float = 0.0) -> None:
         self.wind = wind
         self.config = config or RigidKiteConfig()
-        self.ccfg = controller or ControllerConfig()
+        self.kcu = self.config.topology == "kcu"
+        self.ccfg = controller or ControllerConfig.for_topology(self.config.topology)
         self.output_rate = float(output_rate)
         self.P = self.config.parameter_vector()
         self.attach = self.config.attachments()
@@ -89,16 +103,24 @@ class RigidSimulator:
                       np.ascontiguousarray(tab.table), np.ascontiguousarray(tab.control),
                       np.ascontiguousarray(tab.damping))
         self.wargs = wind.kernel_args()
-        self.diag = np.zeros(D_SIZE)
+        self.diag = np.zeros(D_KCU_SIZE if self.kcu else D_SIZE)
         self.t = float(start_time)
         self.substeps = max(1, int(round(1.0 / (self.config.time_step * self.output_rate))))
         self.dt = 1.0 / (self.output_rate * self.substeps)
-        self.y = self._trimmed_start(start_length or self.ccfg.length_min + 10.0)
+        length = start_length or self.ccfg.length_min + 10.0
+        self.y = self._trimmed_start_kcu(length) if self.kcu else self._trimmed_start(length)
         w0 = wind.velocity(self.t, self.y[0:3])
         self.controller = PumpingController(self.ccfg, w0)
         self._set_controls()
-        integrate(self.y, self.t, self.dt, 0, self.P, self.attach, self.exits, *self._aero,
-                  self.wargs, self.diag)
+        self._integrate(0)
+
+    def _integrate(self, steps: int) -> None:
+        if self.kcu:
+            self.t = kcu_integrate(self.y, self.t, self.dt, steps, self.P, self.attach,
+                                   *self._aero, self.wargs, self.diag)
+        else:
+            self.t = integrate(self.y, self.t, self.dt, steps, self.P, self.attach, self.exits,
+                               *self._aero, self.wargs, self.diag)
 
     # ------------------------------------------------------------------ set-up
     def _trimmed_start(self, length: float) -> np.ndarray:
@@ -146,6 +168,49 @@ class RigidSimulator:
                          y[drum_index(n, 2)] - y[drum_index(n, 0)])
         return y
 
+    def _trimmed_start_kcu(self, length: float) -> np.ndarray:
+        """KCU topology: wing in the middle of the figure-eight, flying crosswind, the KCU
+        on the line from the wing to the ground station, the main line straight."""
+        c = self.ccfg
+        n = self.config.segments
+        y = np.zeros(kcu_state_size(n))
+        speed, direction = self.wind.reference(self.t)
+        down = np.array([-math.cos(float(direction) - self.wind.x_axis_azimuth),
+                         math.sin(float(direction) - self.wind.x_axis_azimuth), 0.0])
+        side = np.array([-down[1], down[0], 0.0])
+        theta = c.elevation + math.radians(4.0)
+        up = np.array([0.0, 0.0, 1.0])
+        rhat = math.cos(theta) * down + math.sin(theta) * up
+        e_up = -math.sin(theta) * down + math.cos(theta) * up
+        psi = math.radians(70.0 if c.loops == "down" else 110.0)
+        h = math.cos(psi) * e_up + math.sin(psi) * side
+        # body basis -> ground: the KCU's body direction d_b -> -r (toward the station)
+        kb = self.config.kcu_point()
+        d_b = kb / np.linalg.norm(kb)
+        t_b = np.array([d_b[2], 0.0, -d_b[0]])
+        y_b = np.array([0.0, 1.0, 0.0])
+        G = np.column_stack([h, np.cross(-rhat, h), -rhat])
+        B = np.column_stack([t_b, y_b, d_b])
+        R = G @ B.T
+        mean = self.wind.mean_velocity(self.t, length * math.sin(theta))[0]
+        v0 = 2.5 * float(np.hypot(mean[0], mean[1])) + 2.0
+        x = rhat * (length + float(np.linalg.norm(kb)))
+        y[0:3] = x
+        y[3:6] = R.T @ (v0 * h)
+        y[6:10] = _quaternion(R)
+        kcu = x + R @ kb
+        va = v0 * h
+        for i in range(1, n):
+            o = kcu_node_index(n, i)
+            y[o:o + 3] = kcu * i / n
+            y[o + 3:o + 6] = va * i / n
+        ok = kcu_index(n)
+        y[ok:ok + 3] = kcu
+        y[ok + 3:ok + 6] = va
+        y[kcu_drum_index(n)] = float(np.linalg.norm(kcu)) * (1.0 - 1000.0 / self.P[
+            P_LINE + L_EA])
+        return y
+
     def _set_controls(self) -> None:
         out = self.controller.out
         c = self.ccfg
@@ -154,8 +219,14 @@ class RigidSimulator:
         P[P_DEPOWER] = out.depower
         dep = out.depower * c.depower_offset
         half = 0.5 * out.steering * c.line_difference
-        P[P_DL] = self._offset0[0] + dep + half
-        P[P_DR] = self._offset0[1] + dep - half
+        if self.kcu:
+            # the KCU lengthens the left/right steering lines: differentially to steer, both
+            # to depower (pitching the wing nose-down against the power line)
+            P[P_DL] = dep + half
+            P[P_DR] = dep - half
+        else:
+            P[P_DL] = self._offset0[0] + dep + half
+            P[P_DR] = self._offset0[1] + dep - half
         P[P_MODE] = out.winch_mode
         P[P_VSET] = out.speed_set
         P[P_KRO] = c.reel_out_gain
@@ -171,9 +242,38 @@ class RigidSimulator:
         """Body-to-ground rotation of the kite. [-]"""
         return rotation(self.y[6:10])
 
+    def drum(self) -> tuple[float, float]:
+        """Main drum's paid-out length [m] and reel-out speed [m/s]."""
+        d0 = kcu_drum_index(self.n) if self.kcu else drum_index(self.n, 0)
+        return float(self.y[d0]), float(self.y[d0 + 1])
+
+    def kcu_position(self) -> np.ndarray:
+        """KCU position, ground frame (KCU topology). [m]"""
+        ok = kcu_index(self.n)
+        return self.y[ok:ok + 3].copy()
+
+    def actuators(self) -> np.ndarray:
+        """Actual lengthening of the left and right steering lines (KCU topology). [m]"""
+        ai = actuator_index(self.n)
+        return self.y[ai:ai + 2].copy()
+
+    def bridle_positions(self) -> np.ndarray:
+        """Bridle lines, shape ``(3, 2, 3)``: front, left, right, from the KCU to the wing. [m]"""
+        R = self.rotation()
+        k = self.kcu_position()
+        return np.array([[k, self.y[0:3] + R @ a] for a in self.attach])
+
     def line_positions(self) -> np.ndarray:
-        """Node positions of the three lines, shape ``(3, n + 1, 3)`` (ground to kite). [m]"""
+        """Node positions of the three lines, shape ``(3, n + 1, 3)`` (ground to kite); KCU
+        topology: the main line, shape ``(1, n + 1, 3)`` (ground to KCU). [m]"""
         n = self.n
+        if self.kcu:
+            out = np.zeros((1, n + 1, 3))
+            for i in range(1, n):
+                o = kcu_node_index(n, i)
+                out[0, i] = self.y[o:o + 3]
+            out[0, n] = self.kcu_position()
+            return out
         R = self.rotation()
         out = np.zeros((3, n + 1, 3))
         for j in range(3):
@@ -186,22 +286,28 @@ class RigidSimulator:
 
     def energy(self) -> float:
         """Mechanical energy of the current state. [J]"""
+        if self.kcu:
+            return float(kcu_energy(self.y, self.P, self.attach))
         return float(energy(self.y, self.P, self.attach, self.exits))
 
     def advance(self, steps: int = 1) -> None:
         """Integrate ``steps`` output intervals without running the controller."""
-        self.t = integrate(self.y, self.t, self.dt, steps * self.substeps, self.P, self.attach,
-                           self.exits, *self._aero, self.wargs, self.diag)
+        self._integrate(steps * self.substeps)
+
+    def ground_tension(self) -> float:
+        """Tension at the ground station (sum of the lines). [N]"""
+        if self.kcu:
+            return float(self.diag[D_T0])
+        return float(self.diag[D_T0:D_T0 + 3].sum())
 
     def step(self) -> None:
         """Run the controller once and integrate one output interval."""
-        n = self.n
         R = self.rotation()
         wind = np.array(velocity_kernel(self.t, self.y[0], self.y[1], self.y[2], *self.wargs))
-        d0 = drum_index(n, 0)
+        length, speed = self.drum()
         self.controller.update(1.0 / self.output_rate, position=self.y[0:3], heading=R[:, 0],
-                               wind=wind, length=self.y[d0], reel_speed=self.y[d0 + 1],
-                               tension=float(self.diag[D_T0:D_T0 + 3].sum()))
+                               wind=wind, length=length, reel_speed=speed,
+                               tension=self.ground_tension())
         self._set_controls()
         self.advance(1)
 
@@ -260,14 +366,28 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         Raw table (:mod:`kitewind.simulation.truth`) with, in addition, ``depower_input``,
         ``wind_z``, ``ground_wind_speed``, ``ground_wind_direction``, per-line ground
         tensions ``tether_force_{main,left,right}``, ``kite_tether_force`` (sum at the
-        kite), ``angle_of_attack``, ``sideslip`` [rad] and ``mechanical_power`` [W]
-        (sum over the drums of tension times reel-out speed).
+        kite), ``angle_of_attack`` [rad] and ``mechanical_power`` [W] (sum over the drums
+        of tension times reel-out speed).
+
+        KCU topology (``config.topology == "kcu"``): ``position``, ``velocity``,
+        ``acceleration`` and ``airspeed`` are the wing's; ``tether_force`` the main line's
+        tension at the ground; ``tether_elevation``, ``tether_azimuth`` the wing's chord
+        angles ``asin(z/r)``, ``atan2(y, x)`` (what a Kitepower log derives from the wing
+        GPS); plus ``kite_distance`` (``|x|`` of the wing) [m], ``kite_tether_force`` (the
+        main line's tension at the KCU) [N], ``kcu_position_{x,y,z}`` [m],
+        ``kcu_velocity_{x,y,z}`` [m/s], ``pitot_airspeed`` (``|w - v|`` at the KCU, where
+        the bridle's pitot is) [m/s], ``bridle_force_{front,left,right}`` [N],
+        ``tether_elevation_ground``, ``tether_azimuth_ground`` (the main line's first
+        element at the ground) [rad], ``steering_actual``, ``depower_actual`` (the lagged
+        actuators, in input units) [-], ``depower_input``, ``angle_of_attack`` and
+        ``mechanical_power``.
 
     Raises
     ------
     SimulationDiverged
-        If the kite touches the ground, a line goes slack for more than 0.5 s, or the state
-        becomes non-finite.
+        If the kite touches the ground, a line goes slack for more than 0.5 s (KCU
+        topology: the main line at either end or a bridle line), or the state becomes
+        non-finite.
     """
     sim = RigidSimulator(wind, config=config, controller=controller, output_rate=output_rate,
                          start_time=-float(spin_up))
@@ -277,6 +397,9 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         if not np.all(np.isfinite(sim.y)) or sim.y[2] < 2.0:
             raise SimulationDiverged("the kite crashed during the spin-up")
     sim.t = 0.0 if abs(sim.t) < 1e-6 else sim.t
+    if sim.kcu:
+        return _fly_kcu(sim, wind, duration=duration, start=start, output_rate=output_rate,
+                        anemometer_height=anemometer_height, progress=progress)
     steps = int(round(duration * output_rate))
     rec = np.empty((steps + 1, 24))
     phases: list[str] = []
@@ -357,6 +480,121 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         "angle_of_attack": rec[:, 22], "mechanical_power": rec[:, 23],
     }
     if anemometer_height is not None:
+        cols["ground_wind_speed"] = gspeed
+        cols["ground_wind_direction"] = gdir
+    raw = make_raw_table(times, cols, start=start)
+    if failure is not None:
+        exc = SimulationDiverged(failure)
+        exc.raw = raw
+        raise exc
+    return raw
+
+
+def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
+             start: str | pd.Timestamp, output_rate: float, anemometer_height: float | None,
+             progress: Callable[[int, int], None] | None) -> pd.DataFrame:
+    """The recording loop of :func:`simulate_rigid` for the KCU topology."""
+    n = sim.n
+    c = sim.ccfg
+    steps = int(round(duration * output_rate))
+    rec = np.empty((steps + 1, 37))
+    phases: list[str] = []
+    d0 = kcu_drum_index(n)
+    ok = kcu_index(n)
+    ai = actuator_index(n)
+    first_node = kcu_node_index(n, 1)
+    every = max(1, steps // 100)
+    slack_time = 0.0
+    failure = None
+    for k in range(steps + 1):
+        y = sim.y
+        R = sim.rotation()
+        diag = sim.diag
+        first = y[first_node:first_node + 3]
+        vg = R @ y[3:6]
+        x = y[0:3]
+        rec[k, 0:3] = x
+        rec[k, 3:6] = vg
+        rec[k, 6:9] = diag[D_ACC:D_ACC + 3]
+        rec[k, 9] = y[d0]
+        rec[k, 10] = y[d0 + 1]
+        rec[k, 11] = diag[D_T0]
+        r = math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
+        rec[k, 12] = math.asin(x[2] / r)
+        rec[k, 13] = math.atan2(x[1], x[0])
+        rec[k, 14] = diag[D_VA]
+        rec[k, 15] = diag[D_TAU]
+        rec[k, 16] = sim.controller.out.steering
+        rec[k, 17] = sim.controller.out.depower
+        rec[k, 18] = diag[D_TK]
+        rec[k, 19] = diag[D_ALPHA]
+        rec[k, 20] = diag[D_T0] * y[d0 + 1]
+        rec[k, 21:27] = y[ok:ok + 6]
+        rec[k, 27:30] = diag[D_BRIDLE:D_BRIDLE + 3]
+        rec[k, 30] = diag[D_KCU_VA]
+        rec[k, 31] = math.atan2(first[2], math.hypot(first[0], first[1]))
+        rec[k, 32] = math.atan2(first[1], first[0])
+        rec[k, 33] = r
+        dl, dr = y[ai], y[ai + 1]
+        rec[k, 34] = (dl - dr) / c.line_difference if c.line_difference else 0.0
+        rec[k, 35] = 0.5 * (dl + dr) / c.depower_offset if c.depower_offset else 0.0
+        rec[k, 36] = 0.0
+        phases.append(sim.controller.out.phase)
+        lowest = min(diag[D_T0], diag[D_TK], diag[D_BRIDLE], diag[D_BRIDLE + 1],
+                     diag[D_BRIDLE + 2])
+        if not np.all(np.isfinite(y)):
+            failure = f"rigid simulation became non-finite at t = {sim.t:.2f} s"
+        elif y[2] < 2.0 or y[ok + 2] < 0.5:
+            failure = f"kite touched the ground at t = {sim.t:.2f} s"
+        slack_time = slack_time + 1.0 / output_rate if lowest <= 0.0 else 0.0
+        if slack_time > 0.5:
+            failure = f"a line went slack at t = {sim.t:.2f} s"
+        if failure is not None:
+            rec = rec[:k]
+            phases = phases[:k]
+            steps = k - 1
+            break
+        if k == steps:
+            break
+        sim.step()
+        if progress is not None and (k % every == 0):
+            progress(k, steps)
+    if progress is not None and failure is None:
+        progress(steps, steps)
+    times = np.arange(steps + 1) / output_rate
+    pos = rec[:, 0:3]
+    wk = wind.velocity(times, pos)
+    speed, direction = wind.speed_direction(wk[:, :2])
+    mean = wind.mean_velocity(times, pos[:, 2])
+    mspeed, mdir = wind.speed_direction(mean[:, :2])
+    cols = {
+        "position_x": rec[:, 0], "position_y": rec[:, 1], "position_z": rec[:, 2],
+        "velocity_x": rec[:, 3], "velocity_y": rec[:, 4], "velocity_z": rec[:, 5],
+        "acceleration_x": rec[:, 6], "acceleration_y": rec[:, 7], "acceleration_z": rec[:, 8],
+        "tether_length": rec[:, 9], "tether_reelout_speed": rec[:, 10],
+        "tether_force": rec[:, 11], "tether_elevation": rec[:, 12],
+        "tether_azimuth": rec[:, 13], "airspeed": rec[:, 14], "winch_torque": rec[:, 15],
+        "steering_input": rec[:, 16],
+        "wind_x": wk[:, 0], "wind_y": wk[:, 1], "wind_speed": speed,
+        "wind_direction": direction, "wind_speed_mean": mspeed, "wind_direction_mean": mdir,
+        "phase": np.array(phases, dtype=object),
+        "wind_z": wk[:, 2], "depower_input": rec[:, 17],
+        "kite_tether_force": rec[:, 18], "angle_of_attack": rec[:, 19],
+        "mechanical_power": rec[:, 20],
+        "kite_distance": rec[:, 33],
+        "kcu_position_x": rec[:, 21], "kcu_position_y": rec[:, 22],
+        "kcu_position_z": rec[:, 23], "kcu_velocity_x": rec[:, 24],
+        "kcu_velocity_y": rec[:, 25], "kcu_velocity_z": rec[:, 26],
+        "pitot_airspeed": rec[:, 30],
+        "bridle_force_front": rec[:, 27], "bridle_force_left": rec[:, 28],
+        "bridle_force_right": rec[:, 29],
+        "tether_elevation_ground": rec[:, 31], "tether_azimuth_ground": rec[:, 32],
+        "steering_actual": rec[:, 34], "depower_actual": rec[:, 35],
+    }
+    if anemometer_height is not None:
+        anem = np.zeros_like(pos)
+        anem[:, 2] = anemometer_height
+        gspeed, gdir = wind.speed_direction(wind.velocity(times, anem)[:, :2])
         cols["ground_wind_speed"] = gspeed
         cols["ground_wind_direction"] = gdir
     raw = make_raw_table(times, cols, start=start)
