@@ -25,8 +25,21 @@ def command(
     )] = "steady",
     fidelity: Annotated[str, typer.Option(
         metavar="rigid|point",
-        help="rigid (rigid-body kite, three discretised tethers, drums) or point (point-mass "
+        help="rigid (rigid-body kite, discretised tethers, drums; the EK30's three lines, or "
+             "with a KCU system the Kitepower topology: one tether, a suspended control "
+             "unit, a bridle to the wing, Kitepower-like sensors) or point (point-mass "
              "model).")] = "rigid",
+    system: Annotated[str | None, typer.Option(
+        metavar="ek30|kitepower-v3|FILE",
+        help="System preset or file (default: the scenario's, ek30). kitepower-v3 with "
+             "--fidelity rigid flies one tether to a 22 kg KCU 11.5 m below the wing, logs "
+             "the wing GPS/IMU, the pitot at the KCU, ground tension, drum length, "
+             "kite_distance and tether angles from the GPS.")] = None,
+    pitot_scale: Annotated[float | None, typer.Option(
+        metavar="K",
+        help="The simulated pitot reads K x the true airspeed (a miscalibrated probe; "
+             "soft-kite pitots read about 0.75-0.9) [-]. Default 1.0 (or the scenario "
+             "file's sensors: {scale: {airspeed: K}}).")] = None,
     duration: Annotated[float | None, typer.Option(metavar="S",
                                                    help="Simulated time [s]; default: the "
                                                         "scenario's.")] = None,
@@ -76,7 +89,7 @@ def command(
             wind_direction=None if wind_direction is None else math.radians(wind_direction),
             turbulence=turbulence, shear_exponent=shear_exponent,
             site_heading=None if site_heading is None else math.radians(site_heading),
-            lidar=lidar is not None)
+            lidar=lidar is not None, system=system, pitot_scale=pitot_scale)
     write_mcap(sim.log, output)
     written = {"log": str(output)}
     if truth is not None:
@@ -88,6 +101,7 @@ def command(
     raw = sim.raw
     typer.echo(json.dumps({
         **written, "scenario": sim.scenario.name, "fidelity": fidelity,
+        "system": sim.log.system.name,
         "duration_s": float((raw.index[-1] - raw.index[0]).total_seconds()),
         "samples": len(raw),
         "mean_wind_speed_at_kite": round(float(raw["wind_speed"].mean()), 2),

@@ -76,6 +76,7 @@ TRUTH_UNITS: dict[str, str] = {
     "acceleration_x": "m/s^2", "acceleration_y": "m/s^2", "acceleration_z": "m/s^2",
     "height": "m", "wind_z": "m/s", "tether_length": "m", "tether_reelout_speed": "m/s",
     "airspeed": "m/s", "c_L": "-", "c_D": "-", "c_u": "rad",
+    "kcu_position_x": "m", "kcu_position_y": "m", "kcu_position_z": "m",
 }
 
 #: Largest magnitude a column may hold (a wind above 80 m/s is not a wind at a kite). [SI]

@@ -56,7 +56,9 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
              turbulence: float | None = None, shear_exponent: float | None = None,
              site_heading: float | None = None, lidar: bool = False,
              sensor_options: Mapping[str, Any] | None = None,
-             rigid_options: Mapping[str, Any] | None = None) -> SimulationOutput:
+             rigid_options: Mapping[str, Any] | None = None,
+             system: str | Path | None = None,
+             pitot_scale: float | None = None) -> SimulationOutput:
     """Fly a scenario with the rigid-body or the point-mass simulator.
 
     Parameters
@@ -65,8 +67,13 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
         Built-in name (``steady``, ``step``, ``shear``, ``day``), a YAML scenario file or a
         :class:`~kitewind.simulation.scenarios.Scenario`.
     fidelity : {"rigid", "point"}
-        ``rigid``: rigid-body kite, three discretised tethers, drums, pumping controller
-        (:mod:`kitewind.simulation.rigid`); ``point``: the estimator's point-mass model
+        ``rigid``: rigid-body kite, discretised tethers, drums, pumping controller
+        (:mod:`kitewind.simulation.rigid`), in the system's topology: the EK30's three
+        lines to the ground, or, for a system with a suspended control unit
+        (``kcu_mass > 0``, e.g. ``kitepower-v3``), one tether to the KCU and a bridle to the
+        wing, logged as Kitepower logs (wing GPS and IMU, pitot at the KCU, ground tension,
+        drum length, ``kite_distance`` and the tether angles from the wing GPS);
+        ``point``: the estimator's point-mass model
         (:func:`kitewind.simulation.pointmass.simulate_pointmass`).
     duration : float, optional
         Simulated (recorded) time; default the scenario's. [s]
@@ -93,7 +100,12 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
         ``noise``, ``bias``, ``scale``, ``dropout``), merged over the scenario's.
     rigid_options : dict, optional
         Overrides of :class:`~kitewind.simulation.rigid.RigidKiteConfig` (for example
-        ``segments``, ``time_step``); rigid fidelity only.
+        ``segments``, ``time_step``, ``topology``); rigid fidelity only.
+    system : str or Path, optional
+        System preset or file replacing the scenario's (``"kitepower-v3"``).
+    pitot_scale : float, optional
+        The simulated pitot reads ``pitot_scale`` times the true airspeed (the sensor
+        option ``scale={"airspeed": K}``; default: the scenario's or 1). [-]
 
     Returns
     -------
@@ -116,33 +128,42 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
     sc = sc.with_overrides(wind_speed=wind_speed, wind_direction=wind_direction,
                            turbulence=turbulence, shear_exponent=shear_exponent,
                            site_heading=site_heading)
+    if system is not None:
+        sc = dataclasses.replace(sc, system=str(system))
     duration = float(duration if duration is not None else sc.duration)
     if duration <= 0:
         raise ConfigurationError(f"duration must be > 0, got {duration}")
     wind = sc.wind_field(seed=seed)
-    system = load_system(sc.system)
+    hardware = load_system(sc.system)
     sensors = {**sc.sensors, **dict(sensor_options or {})}
+    if pitot_scale is not None:
+        k = float(pitot_scale)
+        if not (k > 0 and k < 10):
+            raise ConfigurationError(f"pitot scale must be in (0, 10), got {pitot_scale!r}")
+        sensors["scale"] = {**dict(sensors.get("scale") or {}), "airspeed": k}
     wall = time.perf_counter()
     if fidelity == "point":
         from .pointmass import simulate_pointmass
 
-        out = simulate_pointmass(duration=duration, wind=wind, system=system, site=sc.site,
+        out = simulate_pointmass(duration=duration, wind=wind, system=hardware, site=sc.site,
                                  seed=seed, progress=progress, start=sc.start,
                                  sensor_options=sensors)
         raw, log = out.raw, out.log
     else:
         from .rigid import ControllerConfig, RigidKiteConfig, simulate_rigid
 
+        rcfg = RigidKiteConfig.for_system(hardware, **dict(rigid_options or {}))
         try:
-            ccfg = ControllerConfig(**sc.controller)
-            rcfg = RigidKiteConfig(system=system, **dict(rigid_options or {}))
+            ccfg = ControllerConfig.for_topology(rcfg.topology, **sc.controller)
         except TypeError as exc:
-            raise ConfigurationError(f"scenario {sc.name!r}: bad controller or rigid option: "
+            raise ConfigurationError(f"scenario {sc.name!r}: bad controller option: "
                                      f"{exc}") from exc
         raw = simulate_rigid(wind, duration=duration, config=rcfg, controller=ccfg,
                              start=sc.start, anemometer_height=sc.site.anemometer_height,
                              progress=progress)
-        meta = {"tether_angle_source": "ground", "simulation": {
+        kcu = rcfg.topology == "kcu"
+        angle_source = "kite-gps" if kcu else "ground"
+        meta = {"tether_angle_source": angle_source, "simulation": {
             "simulator": "rigid", "scenario": sc.name, "fidelity": fidelity,
             "duration": duration, "seed": seed,
             "segments": rcfg.segments, "time_step": rcfg.time_step,
@@ -154,8 +175,11 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
                      "changes": [dataclasses.asdict(c) for c in wind.changes]},
             "wall_time_s": time.perf_counter() - wall,
         }}
-        log = sample_sensors(raw, site=sc.site, system=system, seed=seed, metadata=meta,
-                             **sensors)
+        if kcu:
+            meta["simulation"]["topology"] = "kcu"
+            meta["simulation"]["pitot"] = "bridle, at the KCU"
+        log = sample_sensors(raw, site=sc.site, system=hardware, seed=seed, metadata=meta,
+                             angle_source=angle_source, **sensors)
     text = None
     if lidar:
         from .lidar import lidar_statistics, sta_text

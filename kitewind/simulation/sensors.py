@@ -24,6 +24,17 @@ stream                        variables                                         
 The anemometer stream is written only when the raw table has ``ground_wind_speed`` and
 ``ground_wind_direction`` (the simulators add them when the site has an anemometer height).
 
+Where the pitot sits: when the raw table has ``pitot_airspeed`` (the rigid simulator's KCU
+topology: ``|w - v|`` at the control unit, where Kitepower's pitot hangs in the bridle) the
+``airspeed`` variable is sampled from it, else from ``airspeed`` (``|w - v|`` at the kite).
+
+Tether angles from the kite GPS (``angle_source="kite-gps"``, Kitepower logs): the
+``tether`` stream's ``tether_elevation`` and ``tether_azimuth`` are not a ground sensor but
+``asin(z / r)`` and ``atan2(y, x)`` of the noisy GPS position, and the ``gps`` stream gains
+``kite_distance = r = |GPS position|``. The angles appear on the ``tether`` rows whose time
+equals a GPS sample's (NaN elsewhere: no angle without a GPS fix), so they carry the GPS's
+rate, noise (3 m over the range) and dropouts, and no sag.
+
 Noise model
 -----------
 Standard deviations come from :data:`SENSOR_NOISE` (the paper's table:
@@ -167,7 +178,8 @@ def sample_sensors(raw: pd.DataFrame, *, site: Site, system: System,
                    scale: Mapping[str, float] | None = None,
                    dropout: Mapping[str, float | Sequence[tuple[float, float]]] | None = None,
                    seed: int = 0,
-                   metadata: Mapping[str, object] | None = None) -> FlightLog:
+                   metadata: Mapping[str, object] | None = None,
+                   angle_source: str = "ground") -> FlightLog:
     """Sample noisy sensor streams from a raw simulation table.
 
     Parameters
@@ -199,6 +211,11 @@ def sample_sensors(raw: pd.DataFrame, *, site: Site, system: System,
     metadata : dict, optional
         Extra entries for ``FlightLog.metadata`` (the sensor options are always recorded
         under ``"sensors"``).
+    angle_source : {"ground", "kite-gps"}
+        ``ground``: the tether angles are the raw table's ``tether_elevation`` and
+        ``tether_azimuth`` with the angle noise (a ground sensor); ``kite-gps``: derived from
+        the noisy GPS position, with ``kite_distance`` in the GPS stream (see the module
+        docstring; needs the ``gps`` stream).
 
     Returns
     -------
@@ -208,11 +225,15 @@ def sample_sensors(raw: pd.DataFrame, *, site: Site, system: System,
     Raises
     ------
     ConfigurationError
-        On an unknown stream, noise key, variable name or a bad rate or dropout.
+        On an unknown stream, noise key, variable name or a bad rate or dropout, an unknown
+        ``angle_source`` or ``"kite-gps"`` without a GPS stream.
     MissingColumnError
         If the raw table lacks a required column.
     """
     validate_raw(raw)
+    if angle_source not in ("ground", "kite-gps"):
+        raise ConfigurationError(f"angle_source must be 'ground' or 'kite-gps', got "
+                                 f"{angle_source!r}")
     rate_map: dict[str, float | None] = dict(DEFAULT_RATES)
     for name, value in (rates or {}).items():
         if name not in DEFAULT_RATES:
@@ -260,6 +281,11 @@ def sample_sensors(raw: pd.DataFrame, *, site: Site, system: System,
         else:
             for var in variables:
                 col, key = _SOURCES[var]
+                if var == "airspeed" and "pitot_airspeed" in raw.columns:
+                    col = "pitot_airspeed"
+                if angle_source == "kite-gps" and var in ("tether_elevation",
+                                                          "tether_azimuth"):
+                    continue  # derived from the GPS below
                 if col not in raw.columns:
                     continue
                 values = raw[col].to_numpy(dtype=float)
@@ -284,6 +310,8 @@ def sample_sensors(raw: pd.DataFrame, *, site: Site, system: System,
         index = pd.DatetimeIndex(t0 + offsets, name="time").as_unit("ns")
         streams[stream] = pd.DataFrame({k: v[keep] for k, v in columns.items()}, index=index)
 
+    if angle_source == "kite-gps":
+        _angles_from_gps(streams)
     meta = dict(metadata or {})
     meta["sensors"] = {
         "rates": {k: v for k, v in rate_map.items() if v},
@@ -293,5 +321,24 @@ def sample_sensors(raw: pd.DataFrame, *, site: Site, system: System,
         "dropout": {k: (v if isinstance(v, int | float) else [list(p) for p in v])
                     for k, v in (dropout or {}).items()},
         "seed": int(seed),
+        "angle_source": angle_source,
     }
     return FlightLog(streams=streams, site=site, system=system, format="memory", metadata=meta)
+
+
+def _angles_from_gps(streams: dict[str, pd.DataFrame]) -> None:
+    """Kitepower-style angles and distance from the (noisy) GPS position, in place."""
+    gps = streams.get("gps")
+    if gps is None or "gps_position_x" not in gps.columns:
+        raise ConfigurationError("angle_source='kite-gps' needs the gps stream (its rate "
+                                 "must not be None)")
+    x, y, z = (gps[f"gps_position_{a}"].to_numpy() for a in "xyz")
+    r = np.sqrt(x * x + y * y + z * z)
+    gps["kite_distance"] = r
+    tether = streams.get("tether")
+    if tether is None:
+        return
+    elevation = pd.Series(np.arcsin(np.clip(z / r, -1.0, 1.0)), index=gps.index)
+    azimuth = pd.Series(np.arctan2(y, x), index=gps.index)
+    tether["tether_elevation"] = elevation.reindex(tether.index).to_numpy()
+    tether["tether_azimuth"] = azimuth.reindex(tether.index).to_numpy()

@@ -36,7 +36,10 @@ Optional raw columns
 --------------------
 ``wind_z`` [m/s]; ``c_L``, ``c_D`` [-], ``c_u`` [rad] (the true point-mass coefficients);
 ``depower_input`` [-]; ``ground_wind_speed`` [m/s], ``ground_wind_direction`` [rad] (wind at
-the ground anemometer, needed for the ``anemometer`` stream).
+the ground anemometer, needed for the ``anemometer`` stream); a kite with a suspended
+control unit (the rigid simulator's KCU topology) adds ``pitot_airspeed`` (``|w - v|`` at
+the KCU, where the pitot is; the ``airspeed`` sensor reads it) [m/s], ``kite_distance``
+(``|x|`` of the wing) [m] and ``kcu_position_{x,y,z}`` [m].
 """
 
 from __future__ import annotations
@@ -64,6 +67,7 @@ RAW_COLUMNS: tuple[str, ...] = (
 OPTIONAL_RAW_COLUMNS: tuple[str, ...] = (
     "wind_z", "c_L", "c_D", "c_u", "depower_input",
     "ground_wind_speed", "ground_wind_direction",
+    "pitot_airspeed", "kite_distance", "kcu_position_x", "kcu_position_y", "kcu_position_z",
 )
 
 #: Columns of :func:`truth_table`, in order (optional ones only when the raw table has them).
@@ -76,6 +80,7 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "wind_speed_mean", "wind_direction_mean",
     "tether_force", "tether_length", "tether_reelout_speed", "airspeed",
     "c_L", "c_D", "c_u",
+    "kite_distance", "kcu_position_x", "kcu_position_y", "kcu_position_z",
     "phase",
 )
 
@@ -149,7 +154,8 @@ def truth_table(raw: pd.DataFrame) -> pd.DataFrame:
         ``wind_speed`` [m/s] and ``wind_direction`` [rad, FROM, clockwise from north], the
         turbulence-free ``wind_speed_mean`` and ``wind_direction_mean``, the tether tension at
         the ground, tether length, reel-out speed, airspeed, the true point-mass coefficients
-        ``c_L``, ``c_D``, ``c_u`` (point-mass simulator only) and the controller ``phase``.
+        ``c_L``, ``c_D``, ``c_u`` (point-mass simulator only), the KCU topology's
+        ``kite_distance`` and ``kcu_position_{x,y,z}`` [m] and the controller ``phase``.
         Angles stay in radians (the results file shows degrees; convert when comparing).
 
     Raises
