@@ -72,7 +72,10 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
         lines to the ground, or, for a system with a suspended control unit
         (``kcu_mass > 0``, e.g. ``kitepower-v3``), one tether to the KCU and a bridle to the
         wing, logged as Kitepower logs (wing GPS and IMU, pitot at the KCU, ground tension,
-        drum length, ``kite_distance`` and the tether angles from the wing GPS);
+        drum length, ``kite_distance`` and the tether angles from the wing GPS; every stream
+        at 10 Hz and no winch torque,
+        :data:`~kitewind.simulation.sensors.KITEPOWER_RATES`, unless ``sensor_options``
+        sets ``rates``);
         ``point``: the estimator's point-mass model
         (:func:`kitewind.simulation.pointmass.simulate_pointmass`).
     duration : float, optional
@@ -118,7 +121,7 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
     SimulationDiverged
         If the rigid-body kite crashes or a line goes slack.
     """
-    from .sensors import sample_sensors
+    from .sensors import KITEPOWER_RATES, sample_sensors
     from .truth import truth_table
 
     if fidelity not in FIDELITIES:
@@ -163,6 +166,8 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
                              progress=progress)
         kcu = rcfg.topology == "kcu"
         angle_source = "kite-gps" if kcu else "ground"
+        if kcu:  # a Kitepower log: 10 Hz, no winch torque (unless the options say otherwise)
+            sensors["rates"] = {**KITEPOWER_RATES, **dict(sensors.get("rates") or {})}
         meta = {"tether_angle_source": angle_source, "simulation": {
             "simulator": "rigid", "scenario": sc.name, "fidelity": fidelity,
             "duration": duration, "seed": seed,

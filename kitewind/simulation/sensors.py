@@ -33,7 +33,8 @@ Tether angles from the kite GPS (``angle_source="kite-gps"``, Kitepower logs): t
 ``asin(z / r)`` and ``atan2(y, x)`` of the noisy GPS position, and the ``gps`` stream gains
 ``kite_distance = r = |GPS position|``. The angles appear on the ``tether`` rows whose time
 equals a GPS sample's (NaN elsewhere: no angle without a GPS fix), so they carry the GPS's
-rate, noise (3 m over the range) and dropouts, and no sag.
+rate, noise (3 m over the range) and dropouts, and no sag. With :data:`KITEPOWER_RATES`
+(every stream at 10 Hz, as in a Kitepower log) every tether row has its angles.
 
 Noise model
 -----------
@@ -65,8 +66,8 @@ from ..data_formats.systems import System
 from ..exceptions import ConfigurationError
 from .truth import validate_raw
 
-__all__ = ["DEFAULT_RATES", "EXTRA_SENSOR_NOISE", "SENSOR_NOISE", "STREAM_VARIABLES",
-           "sample_sensors"]
+__all__ = ["DEFAULT_RATES", "EXTRA_SENSOR_NOISE", "KITEPOWER_RATES", "SENSOR_NOISE",
+           "STREAM_VARIABLES", "sample_sensors"]
 
 #: Standard deviations of the simulated sensors: the paper's table (SI units; angles in rad).
 SENSOR_NOISE: dict[str, float] = {
@@ -87,6 +88,19 @@ DEFAULT_RATES: dict[str, float] = {
     "steering": 100.0,
     "kite_acceleration": 100.0,
     "airspeed": 100.0,
+    "gps": 10.0,
+    "anemometer": 1.0,
+    "flight_phase": 10.0,
+}
+
+#: Rates of a Kitepower log (every column at 10 Hz, no winch torque), the defaults of the
+#: rigid simulator's KCU topology (:func:`kitewind.simulation.api.simulate`). [Hz]
+KITEPOWER_RATES: dict[str, float | None] = {
+    "tether": 10.0,
+    "winch": None,
+    "steering": 10.0,
+    "kite_acceleration": 10.0,
+    "airspeed": 10.0,
     "gps": 10.0,
     "anemometer": 1.0,
     "flight_phase": 10.0,

@@ -63,9 +63,63 @@ def test_errors_are_one_line(tmp_path):
                  ["simulate", str(tmp_path / "x.csv")],
                  ["simulate", str(tmp_path / "x.mcap"), "--fidelity", "cfd"],
                  ["simulate", str(tmp_path / "x.mcap"), "--turbulence", "2"],
+                 ["simulate", str(tmp_path / "x.mcap"), "--system", "nope"],
+                 ["simulate", str(tmp_path / "x.mcap"), "--pitot-scale", "0"],
                  # 1 m/s cannot carry the kite: the crash is reported, not a traceback
                  ["simulate", str(tmp_path / "x.mcap"), "--wind-speed", "1", "--duration",
                   "30"]):
         result = runner.invoke(app, args)
         assert result.exit_code == 1, (args, result.output)
         assert result.stderr.count("\n") == 1 and "error:" in result.stderr, result.stderr
+
+
+def test_simulate_kitepower_rigid_with_pitot_scale(tmp_path):
+    """``--system kitepower-v3 --fidelity rigid``: the KCU topology, logged as Kitepower logs
+    (angles and distance from the wing GPS), the pitot scaled by ``--pitot-scale``."""
+    from kitewind.data_formats.mcap_log import read_mcap
+    from kitewind.data_formats.results import read_truth, read_units
+
+    out = tmp_path / "kp.mcap"
+    truth = tmp_path / "truth.parquet"
+    result = runner.invoke(app, ["simulate", str(out), "--system", "kitepower-v3",
+                                 "--fidelity", "rigid", "--duration", "10",
+                                 "--wind-speed", "8", "--pitot-scale", "0.8",
+                                 "--truth", str(truth)])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["system"] == "kitepower-v3" and summary["samples"] == 1001
+    log = read_mcap(out)
+    assert log.metadata["tether_angle_source"] == "kite-gps"
+    assert log.metadata["sensors"]["scale"] == {"airspeed": 0.8}
+    assert log.system.kcu_mass == 22.0
+    gps = log["gps"]
+    assert "kite_distance" in gps.columns and len(gps) == 101
+    # as a Kitepower log: 10 Hz, angles from the GPS on every row, no winch torque
+    tether = log["tether"]
+    assert len(tether) == 101 and tether["tether_elevation"].notna().all()
+    assert "tether_force_main" not in tether.columns and "winch" not in log.streams
+    units = read_units(truth)
+    assert units["kcu_position_z"] == "m" and units["kite_distance"] == "m"
+    frame = read_truth(truth)
+    gap = np.hypot(np.hypot(frame["position_x"] - frame["kcu_position_x"],
+                            frame["position_y"] - frame["kcu_position_y"]),
+                   frame["position_z"] - frame["kcu_position_z"])
+    assert abs(gap.median() - 11.5) < 0.2
+
+
+def test_pitot_scale_on_the_point_fidelity(tmp_path):
+    from kitewind.data_formats.mcap_log import read_mcap
+
+    out = tmp_path / "pm.mcap"
+    result = runner.invoke(app, ["simulate", str(out), "--fidelity", "point", "--duration",
+                                 "20", "--pitot-scale", "0.75"])
+    assert result.exit_code == 0, result.output
+    log = read_mcap(out)
+    assert log.metadata["sensors"]["scale"] == {"airspeed": 0.75}
+    assert log.metadata["tether_angle_source"] == "chord"
+
+
+def test_simulate_help_lists_system_and_pitot_scale():
+    text = runner.invoke(app, ["simulate", "--help"], terminal_width=200).output
+    assert "--system" in text and "kitepower-v3" in text
+    assert "--pitot-scale" in text
