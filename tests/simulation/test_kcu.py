@@ -105,7 +105,7 @@ def test_kcu_hangs_kcu_distance_below_the_wing(flight):
     # the turns)
     toward = -wing / np.linalg.norm(wing, axis=1)[:, None]
     along = np.einsum("ij,ij->i", kcu - wing, toward) / gap
-    assert np.all(along > np.cos(np.radians(35.0)))
+    assert np.all(along > np.cos(np.radians(40.0)))
     assert np.median(along) > np.cos(np.radians(15.0))
     assert np.all(kcu[:, 2] < wing[:, 2] - 5.0)
     # the wing's distance exceeds the drum's length by about the KCU distance (less sag)

@@ -36,12 +36,13 @@ distance below the wing (11.5 m). Assumed and stated here (V3 values, scaled by
 * the KCU hangs ``kcu_distance`` straight below the centre of mass in body axes (``kcu_lean``
   0: the bridle axis is the body ``z`` axis at the unloaded geometry; the lines' stretch under
   load adds 1-3 cm);
-* bridle: a front (power) line to ``(0.6, 0, 0.6) m`` (near the leading edge of the centre
+* bridle: a front (power) line to ``(0.9, 0, 0.5) m`` (at the leading edge of the centre
   strut, below the centre of mass because of the wing's arc) and two rear (steering) lines to
-  the trailing-edge tips ``(-0.8, -+3.6, 1.6) m``; massless spring-dampers of ``EA = 1e6 N``
-  (a 4 mm Dyneema line) and ``c = 5000 N s`` (per line ``c / l``, damping ratio about 0.4 of
-  the wing-KCU modes near 30 Hz); the front line carries about 60 % of the load, each
-  steering line 20 %;
+  the trailing-edge tips ``(-1.3, -+3.6, 1.6) m``; massless spring-dampers of ``EA = 1e6 N``
+  (a 4 mm Dyneema line) and ``c = 5000 N s`` (per line ``c / l``); the front line carries
+  about 60 % of the load, each steering line 20 % (14 % when fully depowered). The 2.2 m
+  between the front and rear points sets the pitch per metre of depower (about 24 deg/m)
+  and how far the wing can depower before the steering lines unload;
 * KCU actuators: first-order lag, ``tau = 0.25 s``, on the lengthening of each steering line;
 * main tether ``EA = 6e6 N`` (10 mm Dyneema at an effective 75 GPa), 10 segments (9 point
   masses and the KCU; the shortest, 20 m at 200 m of line, has its axial mode near

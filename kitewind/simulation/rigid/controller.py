@@ -152,23 +152,28 @@ class ControllerConfig:
 
 
 #: Controller defaults for the Kitepower topology (a 20 m^2, 36 kg wing-and-KCU on one line):
-#: a longer stroke, a stiffer reel-out law for its larger pull, reel-in tensions that carry
-#: the KCU's weight, and the KCU's steering-line travel (``line_difference``: 1.5 m rolls the
-#: wing about 12 deg against the bridle; ``depower_offset``: lengthening both steering lines
-#: by 0.45 m pitches it about 12 deg nose-down).
+#: a longer stroke (200-330 m), a higher pattern (centre 40 deg, targets 5 deg below it) flown
+#: with up-loops (a heavy kite at low wind climbs too slowly on the legs of down-loops), a
+#: stiffer reel-out law for its larger pull, and the KCU's steering-line travel
+#: (``line_difference``: 1.5 m rolls the wing about 11 deg against the bridle;
+#: ``depower_offset``: lengthening both steering lines by 0.8 m pitches it about 19 deg
+#: nose-down, from 14-15 deg angle of attack to 7). Depowered, the steering lines carry only
+#: about 13 % of the load each, so the steering is limited to 0.4 at full depower
+#: (``depowered_steering``) lest one of them go slack.
 KCU_CONTROLLER: dict[str, object] = {
     "length_min": 200.0,
     "length_max": 330.0,
+    "elevation": math.radians(40.0),
+    "leg_drop": math.radians(5.0),
+    "loops": "up",
     "line_difference": 1.5,
     "depower_offset": 0.8,
-    "elevation": math.radians(35.0),
-    "loops": "up",
     "depowered_steering": 0.4,
     "reel_out_gain": 500.0,
     "reel_out_force": (300.0, 10000.0),
     "reel_in_speed": 6.0,
-    "tension_floor": 800.0,
-    "reel_in_force": (1000.0, 2500.0),
+    "tension_floor": 500.0,
+    "reel_in_force": (700.0, 2000.0),
 }
 
 

@@ -497,7 +497,7 @@ def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
     n = sim.n
     c = sim.ccfg
     steps = int(round(duration * output_rate))
-    rec = np.empty((steps + 1, 37))
+    rec = np.empty((steps + 1, 36))
     phases: list[str] = []
     d0 = kcu_drum_index(n)
     ok = kcu_index(n)
@@ -538,7 +538,6 @@ def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
         dl, dr = y[ai], y[ai + 1]
         rec[k, 34] = (dl - dr) / c.line_difference if c.line_difference else 0.0
         rec[k, 35] = 0.5 * (dl + dr) / c.depower_offset if c.depower_offset else 0.0
-        rec[k, 36] = 0.0
         phases.append(sim.controller.out.phase)
         lowest = min(diag[D_T0], diag[D_TK], diag[D_BRIDLE], diag[D_BRIDLE + 1],
                      diag[D_BRIDLE + 2])
