@@ -123,3 +123,19 @@ def test_simulate_help_lists_system_and_pitot_scale():
     text = runner.invoke(app, ["simulate", "--help"], terminal_width=200).output
     assert "--system" in text and "kitepower-v3" in text
     assert "--pitot-scale" in text
+
+
+def test_simulate_veer_turns_the_wind_with_height(tmp_path):
+    """``--veer 10`` (deg per 100 m): the true mean wind turns 10 deg per 100 m of height."""
+    out = tmp_path / "veer.mcap"
+    truth = tmp_path / "truth.parquet"
+    result = runner.invoke(app, ["simulate", str(out), "--fidelity", "point", "--duration",
+                                 "120", "--turbulence", "0", "--veer", "10",
+                                 "--truth", str(truth)])
+    assert result.exit_code == 0, result.output
+    frame = pd.read_parquet(truth)
+    z = frame["position_z"].to_numpy()
+    direction = np.unwrap(np.radians(frame["wind_direction_mean"].to_numpy()))
+    assert np.ptp(z) > 20.0  # the kite sweeps heights, so the slope is measurable
+    slope = np.polyfit(z, np.degrees(direction), 1)[0] * 100.0
+    assert abs(slope - 10.0) < 0.5
