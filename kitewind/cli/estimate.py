@@ -96,6 +96,10 @@ def command(
             raise unknown_file_error(log)
     flight = read_log(log, format=log_format)
     sys_obj = load_system(system) if system else None
+    from ..estimation._compile import kernels_cached
+
+    if not kernels_cached():
+        typer.echo("compiling kernels, first run only (about a minute)", err=True)
     with progress_bar("estimating") as progress:
         result = estimate(flight, system=sys_obj, setup=setup, smooth=smooth, rate=rate,
                           winch_mode=winch_mode, progress=progress, wind_profile=wind_profile,

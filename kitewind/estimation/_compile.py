@@ -74,3 +74,31 @@ def call_filter_chunk(fx: Any, hx: Any, fx_into: Any, hx_into: Any, *args: Any) 
 def call_smooth_segment(*args: Any) -> None:
     """Run :func:`kitewind.estimation._kernels.smooth_segment` compiled for these types."""
     _get("smooth_segment", (), args)(*args)
+
+
+def kernels_cached() -> bool:
+    """Whether numba's disk cache already holds the filter kernels.
+
+    ``False`` on the first run after an install or an update (the kernels then compile, for
+    about a minute); the CLI says so instead of going silent. The check looks for the filter
+    and smoother kernels' cache index, newer than their source, where numba keeps it (next to
+    the module, or under ``NUMBA_CACHE_DIR``).
+    """
+    import glob
+    import os
+
+    source = _kernels.__file__
+    folders = [os.path.join(os.path.dirname(source), "__pycache__")]
+    if nb.config.CACHE_DIR:
+        folders.append(str(nb.config.CACHE_DIR))
+    stamp = os.path.getmtime(source)
+    for kernel in ("filter_chunk", "smooth_segment"):
+        found = False
+        for folder in folders:
+            for index in glob.glob(os.path.join(folder, "**", f"_kernels.{kernel}-*.nbi"),
+                                   recursive=True):
+                if os.path.getmtime(index) >= stamp:
+                    found = True
+        if not found:
+            return False
+    return True

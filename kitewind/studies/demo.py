@@ -68,6 +68,7 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
     from ..data_formats import write_mcap
     from ..data_formats.results import write_truth
     from ..estimation import estimate
+    from ..estimation._compile import kernels_cached
     from ..estimation.evaluation import evaluate
     from ..reports import build_report
     from ..simulation.api import simulate
@@ -98,6 +99,8 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
             f"({timings['simulate']:.0f} s)")
 
     t = time.perf_counter()
+    if stage and not kernels_cached():
+        stage("estimate: compiling the filter kernels (first run only, about a minute)")
     result = estimate(sim.log, setup=setup, smooth=True)
     result.write(files["estimate"])
     timings["estimate"] = time.perf_counter() - t
