@@ -64,6 +64,9 @@ RESULT_UNITS: dict[str, str] = {
     # wind profile (issue 10)
     "wind_speed_ref": "m/s", "wind_direction_ref": "deg", "shear_exponent": "-",
     "veer": "deg/100 m", "wind_speed_ref_shear_exponent_cov": "m/s",
+    # optional estimator states (kitewind.model.spec), so a table read back writes again
+    "airspeed_scale": "-", "c_L_depower": "-", "c_D_depower": "-", "steering_offset": "-",
+    "elevation_turn": "rad", "azimuth_turn": "rad",
 }
 
 #: Truth columns stored in radians in memory and in degrees in files.

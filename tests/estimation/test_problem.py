@@ -68,3 +68,15 @@ def test_spec_generates_layout_setups_and_indices():
     assert lo[km.ICL] == pytest.approx(0.02) and np.isnan(lo[0])
     with pytest.raises(ValueError, match="unknown optional"):
         spec.Layout(("no_such_state",))
+
+
+def test_every_state_of_the_spec_has_a_results_unit():
+    """A results table read back and written again keeps every state column's unit (the
+    data-format layer knows the spec's states without importing the estimator)."""
+    from kitewind.data_formats.results import RESULT_UNITS
+    from kitewind.estimation.results import RESULT_STATE_UNITS
+    from kitewind.model import spec
+
+    for state in spec.STATES:
+        assert state.name in RESULT_UNITS, state.name
+        assert RESULT_UNITS[state.name] == RESULT_STATE_UNITS[state.name]
