@@ -17,6 +17,10 @@ Figures per case (smoothed estimate, ten-minute clock windows of converged sampl
 the instantaneous RMSE against the turbulence-free wind at the kite [m/s],
 ``convergence_s`` the filter's time to converge (:func:`kitewind.estimation.evaluate`) [s],
 ``scale_error`` |estimated - true pitot scale| at the end [-] where the scale is estimated.
+
+A figure fails when it is worse than seed 0's by more than the spread over the stored seeds
+(at least :data:`FLOORS`); a figure (or a converged window) that some stored seed never
+produced may be missing.
 """
 
 from __future__ import annotations

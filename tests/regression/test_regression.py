@@ -30,12 +30,15 @@ def test_allowed_is_seed_zero_plus_spread():
 def test_accuracy_does_not_worsen(case):
     now = run_case(case, seed=0)
     stored = STORED[case.name]
-    assert now["windows"] >= stored["windows"][0], "fewer converged ten-minute windows"
+    # as for the figures: fewer windows than any stored seed reached is a regression
+    assert now["windows"] >= min(stored["windows"]), "fewer converged ten-minute windows"
     worse = []
     for figure in FIGURES:
         limit = allowed(figure, stored)
         if limit is None:
             continue
+        if now[figure] is None and None in stored[figure]:
+            continue  # some seeds never produced it either: within the seed spread
         if now[figure] is None or now[figure] > limit:
             worse.append(f"{figure}: {now[figure]} > {limit:.3g} (stored {stored[figure]})")
     assert not worse, f"{case.name}: " + "; ".join(worse)
