@@ -365,7 +365,21 @@ def rhs(y, wind, P, attach, exits, a0, da, b0, db, tab, ctrl, damp, dy, diag):
         diag[D_TAU + j] = tau
         dy[di] = ldot
         dy[di + 1] = lddot
-    # --- kite aerodynamics (body frame) ---
+    wing_dynamics(y, vb, om, vg, R, wind, fg, mb, mk, P, a0, da, b0, db, tab, ctrl, damp, dy,
+                  diag)
+
+
+@numba.njit(cache=True)
+def wing_dynamics(y, vb, om, vg, R, wind, fg, mb, mk, P, a0, da, b0, db, tab, ctrl, damp,
+                  dy, diag):
+    """The wing's rigid-body derivatives ``dy[0:13]`` and its diagnostics, shared by both
+    topologies: aerodynamics from the tables, plus ``fg`` (force on the wing from its lines,
+    ground frame) and ``mb`` (their moment, body frame) and gravity on the mass ``mk``.
+    ``wind[0]`` is the wind at the wing.
+    """
+    g = P[P_G]
+    rho = P[P_RHO]
+    q = y[6:10]
     wkx = wind[0, 0]
     wky = wind[0, 1]
     wkz = wind[0, 2]

@@ -51,17 +51,10 @@ import numba
 import numpy as np
 
 from ..wind import velocity_kernel
-from .aero import lookup
 from .dynamics import (
-    D_ACC,
-    D_ALPHA,
-    D_BETA,
-    D_CD,
-    D_CL,
     D_T0,
     D_TAU,
     D_TK,
-    D_VA,
     KITE_SIZE,
     L_C,
     L_CD,
@@ -72,13 +65,8 @@ from .dynamics import (
     L_MU,
     L_R,
     L_TC,
-    P_AERO,
-    P_AREA,
-    P_CHORD,
-    P_DEPOWER,
     P_DL,
     P_DR,
-    P_FIXKITE,
     P_G,
     P_JX,
     P_JXZ,
@@ -90,8 +78,6 @@ from .dynamics import (
     P_MODE,
     P_N,
     P_RHO,
-    P_SPAN,
-    P_STEER,
     P_TAUMAX,
     P_TAUV,
     P_TDAMP,
@@ -100,6 +86,7 @@ from .dynamics import (
     P_TMIN,
     P_VSET,
     _rot,
+    wing_dynamics,
 )
 
 # --- parameter vector: the three-line layout's entries plus these ------------------------
@@ -378,83 +365,8 @@ def kcu_rhs(y, wind, P, attach, a0, da, b0, db, tab, ctrl, damp, dy, diag):
     diag[D_TAU] = tau
     dy[di] = ldot
     dy[di + 1] = lddot
-    # --- wing aerodynamics (body frame), as in the three-line model
-    wkx = wind[0, 0]
-    wky = wind[0, 1]
-    wkz = wind[0, 2]
-    ux = vb[0] - (R[0, 0] * wkx + R[1, 0] * wky + R[2, 0] * wkz)
-    uy = vb[1] - (R[0, 1] * wkx + R[1, 1] * wky + R[2, 1] * wkz)
-    uz = vb[2] - (R[0, 2] * wkx + R[1, 2] * wky + R[2, 2] * wkz)
-    va = math.sqrt(ux * ux + uy * uy + uz * uz)
-    fab = np.zeros(3)
-    mab = np.zeros(3)
-    coef = np.zeros(6)
-    alpha = 0.0
-    beta = 0.0
-    if va > 1e-6 and P[P_AERO] != 0.0:
-        alpha = math.atan2(uz, ux)
-        sb = uy / va
-        if sb > 1.0:
-            sb = 1.0
-        if sb < -1.0:
-            sb = -1.0
-        beta = math.asin(sb)
-        lookup(a0, da, b0, db, tab, ctrl, alpha, beta, P[P_STEER], P[P_DEPOWER], coef)
-        qa = 0.5 * rho * va * va * P[P_AREA] * P[P_AERO]
-        lx = uz
-        lz = -ux
-        ln = math.sqrt(lx * lx + lz * lz)
-        if ln > 1e-9:
-            lx /= ln
-            lz /= ln
-        fab[0] = qa * (coef[0] * lx - coef[1] * ux / va)
-        fab[1] = qa * (coef[2] - coef[1] * uy / va)
-        fab[2] = qa * (coef[0] * lz - coef[1] * uz / va)
-        span = P[P_SPAN]
-        chord = P[P_CHORD]
-        mab[0] = qa * span * (coef[3] + damp[0] * om[0] * span / (2 * va))
-        mab[1] = qa * chord * (coef[4] + damp[1] * om[1] * chord / (2 * va))
-        mab[2] = qa * span * (coef[5] + damp[2] * om[2] * span / (2 * va))
-    fgz = fg[2] - mk * g
-    fbx = fab[0] + R[0, 0] * fg[0] + R[1, 0] * fg[1] + R[2, 0] * fgz
-    fby = fab[1] + R[0, 1] * fg[0] + R[1, 1] * fg[1] + R[2, 1] * fgz
-    fbz = fab[2] + R[0, 2] * fg[0] + R[1, 2] * fg[1] + R[2, 2] * fgz
-    dy[3] = fbx / mk + (vb[1] * om[2] - vb[2] * om[1])
-    dy[4] = fby / mk + (vb[2] * om[0] - vb[0] * om[2])
-    dy[5] = fbz / mk + (vb[0] * om[1] - vb[1] * om[0])
-    dy[0] = vg[0]
-    dy[1] = vg[1]
-    dy[2] = vg[2]
-    q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
-    dy[6] = 0.5 * (-q1 * om[0] - q2 * om[1] - q3 * om[2])
-    dy[7] = 0.5 * (q0 * om[0] - q3 * om[1] + q2 * om[2])
-    dy[8] = 0.5 * (q3 * om[0] + q0 * om[1] - q1 * om[2])
-    dy[9] = 0.5 * (-q2 * om[0] + q1 * om[1] + q0 * om[2])
-    jx = P[P_JX]
-    jy = P[P_JY]
-    jz = P[P_JZ]
-    jxz = P[P_JXZ]
-    hx = jx * om[0] - jxz * om[2]
-    hy = jy * om[1]
-    hz = -jxz * om[0] + jz * om[2]
-    mx = mb[0] + mab[0] + (hy * om[2] - hz * om[1])
-    my = mb[1] + mab[1] + (hz * om[0] - hx * om[2])
-    mz = mb[2] + mab[2] + (hx * om[1] - hy * om[0])
-    det = jx * jz - jxz * jxz
-    dy[10] = (jz * mx + jxz * mz) / det
-    dy[11] = my / jy
-    dy[12] = (jxz * mx + jx * mz) / det
-    diag[D_ACC + 0] = (R[0, 0] * fbx + R[0, 1] * fby + R[0, 2] * fbz) / mk
-    diag[D_ACC + 1] = (R[1, 0] * fbx + R[1, 1] * fby + R[1, 2] * fbz) / mk
-    diag[D_ACC + 2] = (R[2, 0] * fbx + R[2, 1] * fby + R[2, 2] * fbz) / mk
-    if P[P_FIXKITE] != 0.0:
-        for k in range(KITE_SIZE):
-            dy[k] = 0.0
-    diag[D_ALPHA] = alpha
-    diag[D_BETA] = beta
-    diag[D_VA] = va
-    diag[D_CL] = coef[0]
-    diag[D_CD] = coef[1]
+    wing_dynamics(y, vb, om, vg, R, wind, fg, mb, mk, P, a0, da, b0, db, tab, ctrl, damp, dy,
+                  diag)
 
 
 @numba.njit(cache=True)
