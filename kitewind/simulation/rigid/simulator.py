@@ -453,41 +453,13 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
     if progress is not None and failure is None:
         progress(steps, steps)
     times = np.arange(steps + 1) / output_rate
-    pos = rec[:, 0:3]
-    wk = wind.velocity(times, pos)
-    speed, direction = wind.speed_direction(wk[:, :2])
-    mean = wind.mean_velocity(times, pos[:, 2])
-    mspeed, mdir = wind.speed_direction(mean[:, :2])
-    if anemometer_height is not None:
-        anem = np.zeros_like(pos)
-        anem[:, 2] = anemometer_height
-        ga = wind.velocity(times, anem)
-        gspeed, gdir = wind.speed_direction(ga[:, :2])
-    cols = {
-        "position_x": rec[:, 0], "position_y": rec[:, 1], "position_z": rec[:, 2],
-        "velocity_x": rec[:, 3], "velocity_y": rec[:, 4], "velocity_z": rec[:, 5],
-        "acceleration_x": rec[:, 6], "acceleration_y": rec[:, 7], "acceleration_z": rec[:, 8],
-        "tether_length": rec[:, 9], "tether_reelout_speed": rec[:, 10],
-        "tether_force": rec[:, 11], "tether_elevation": rec[:, 12],
-        "tether_azimuth": rec[:, 13], "airspeed": rec[:, 14], "winch_torque": rec[:, 15],
-        "steering_input": rec[:, 16],
-        "wind_x": wk[:, 0], "wind_y": wk[:, 1], "wind_speed": speed,
-        "wind_direction": direction, "wind_speed_mean": mspeed, "wind_direction_mean": mdir,
-        "phase": np.array(phases, dtype=object),
-        "wind_z": wk[:, 2], "depower_input": rec[:, 17],
+    cols = _recorded_columns(wind, times, rec, phases)
+    cols.update({
         "tether_force_main": rec[:, 18], "tether_force_left": rec[:, 19],
         "tether_force_right": rec[:, 20], "kite_tether_force": rec[:, 21],
         "angle_of_attack": rec[:, 22], "mechanical_power": rec[:, 23],
-    }
-    if anemometer_height is not None:
-        cols["ground_wind_speed"] = gspeed
-        cols["ground_wind_direction"] = gdir
-    raw = make_raw_table(times, cols, start=start)
-    if failure is not None:
-        exc = SimulationDiverged(failure)
-        exc.raw = raw
-        raise exc
-    return raw
+    })
+    return _raw_or_raise(wind, times, rec, cols, anemometer_height, start, failure)
 
 
 def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
@@ -561,23 +533,8 @@ def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
     if progress is not None and failure is None:
         progress(steps, steps)
     times = np.arange(steps + 1) / output_rate
-    pos = rec[:, 0:3]
-    wk = wind.velocity(times, pos)
-    speed, direction = wind.speed_direction(wk[:, :2])
-    mean = wind.mean_velocity(times, pos[:, 2])
-    mspeed, mdir = wind.speed_direction(mean[:, :2])
-    cols = {
-        "position_x": rec[:, 0], "position_y": rec[:, 1], "position_z": rec[:, 2],
-        "velocity_x": rec[:, 3], "velocity_y": rec[:, 4], "velocity_z": rec[:, 5],
-        "acceleration_x": rec[:, 6], "acceleration_y": rec[:, 7], "acceleration_z": rec[:, 8],
-        "tether_length": rec[:, 9], "tether_reelout_speed": rec[:, 10],
-        "tether_force": rec[:, 11], "tether_elevation": rec[:, 12],
-        "tether_azimuth": rec[:, 13], "airspeed": rec[:, 14], "winch_torque": rec[:, 15],
-        "steering_input": rec[:, 16],
-        "wind_x": wk[:, 0], "wind_y": wk[:, 1], "wind_speed": speed,
-        "wind_direction": direction, "wind_speed_mean": mspeed, "wind_direction_mean": mdir,
-        "phase": np.array(phases, dtype=object),
-        "wind_z": wk[:, 2], "depower_input": rec[:, 17],
+    cols = _recorded_columns(wind, times, rec, phases)
+    cols.update({
         "kite_tether_force": rec[:, 18], "angle_of_attack": rec[:, 19],
         "mechanical_power": rec[:, 20],
         "kite_distance": rec[:, 33],
@@ -589,9 +546,40 @@ def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
         "bridle_force_right": rec[:, 29],
         "tether_elevation_ground": rec[:, 31], "tether_azimuth_ground": rec[:, 32],
         "steering_actual": rec[:, 34], "depower_actual": rec[:, 35],
+    })
+    return _raw_or_raise(wind, times, rec, cols, anemometer_height, start, failure)
+
+
+def _recorded_columns(wind: WindField, times: np.ndarray, rec: np.ndarray,
+                      phases: list) -> dict[str, np.ndarray]:
+    """The raw table's columns both topologies record alike (``rec[:, 0:18]`` in the same
+    layout), with the wind at the kite (turbulent and turbulence-free) and the phase."""
+    pos = rec[:, 0:3]
+    wk = wind.velocity(times, pos)
+    speed, direction = wind.speed_direction(wk[:, :2])
+    mspeed, mdir = wind.speed_direction(wind.mean_velocity(times, pos[:, 2])[:, :2])
+    return {
+        "position_x": rec[:, 0], "position_y": rec[:, 1], "position_z": rec[:, 2],
+        "velocity_x": rec[:, 3], "velocity_y": rec[:, 4], "velocity_z": rec[:, 5],
+        "acceleration_x": rec[:, 6], "acceleration_y": rec[:, 7], "acceleration_z": rec[:, 8],
+        "tether_length": rec[:, 9], "tether_reelout_speed": rec[:, 10],
+        "tether_force": rec[:, 11], "tether_elevation": rec[:, 12],
+        "tether_azimuth": rec[:, 13], "airspeed": rec[:, 14], "winch_torque": rec[:, 15],
+        "steering_input": rec[:, 16],
+        "wind_x": wk[:, 0], "wind_y": wk[:, 1], "wind_speed": speed,
+        "wind_direction": direction, "wind_speed_mean": mspeed, "wind_direction_mean": mdir,
+        "phase": np.array(phases, dtype=object),
+        "wind_z": wk[:, 2], "depower_input": rec[:, 17],
     }
+
+
+def _raw_or_raise(wind: WindField, times: np.ndarray, rec: np.ndarray, cols: dict,
+                  anemometer_height: float | None, start: str | pd.Timestamp,
+                  failure: str | None) -> pd.DataFrame:
+    """The raw table (plus the wind at the anemometer), or :class:`SimulationDiverged`
+    carrying it when the flight failed."""
     if anemometer_height is not None:
-        anem = np.zeros_like(pos)
+        anem = np.zeros_like(rec[:, 0:3])
         anem[:, 2] = anemometer_height
         gspeed, gdir = wind.speed_direction(wind.velocity(times, anem)[:, :2])
         cols["ground_wind_speed"] = gspeed
