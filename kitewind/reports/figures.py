@@ -124,8 +124,10 @@ def _signed(value: float, digits: int = 2) -> str:
     return f"{0.0:.{digits}f}" if v == 0 else f"{v:+.{digits}f}"
 
 
-def _direction_axis(ax, values: np.ndarray, *, min_range: float = 20.0) -> None:  # noqa: ANN001
-    """Integer-degree ticks (mod 360) over at least ``min_range`` degrees: no repeated labels."""
+def _direction_axis(ax, values: np.ndarray, *, min_range: float = 20.0, axis: str = "y",  # noqa: ANN001
+                    nbins: int = 8) -> None:
+    """Integer-degree ticks (mod 360) over at least ``min_range`` degrees on the ``axis``
+    (``"y"`` or ``"x"``) axis: no repeated labels."""
     v = np.asarray(values, float)
     v = v[np.isfinite(v)]
     if len(v):
@@ -134,11 +136,12 @@ def _direction_axis(ax, values: np.ndarray, *, min_range: float = 20.0) -> None:
             c = (hi + lo) / 2
             lo, hi = c - min_range / 2, c + min_range / 2
         pad = 0.08 * (hi - lo)
-        ax.set_ylim(lo - pad, hi + pad)
-    ax.yaxis.set_major_locator(
-        matplotlib.ticker.MaxNLocator(nbins=8, integer=True, steps=[1, 2, 2.5, 5, 10])
+        (ax.set_xlim if axis == "x" else ax.set_ylim)(lo - pad, hi + pad)
+    target = ax.xaxis if axis == "x" else ax.yaxis
+    target.set_major_locator(
+        matplotlib.ticker.MaxNLocator(nbins=nbins, integer=True, steps=[1, 2, 2.5, 5, 10])
     )
-    ax.yaxis.set_major_formatter(
+    target.set_major_formatter(
         matplotlib.ticker.FuncFormatter(lambda t, _: f"{np.mod(round(t), 360):.0f}")
     )
 
@@ -257,8 +260,9 @@ def figure_profile(a: Assessment) -> Figure:
         ax_d.set_xlabel("wind direction, from [deg]")
         ax_d.set_title("Direction")
         every, _ = _unwrap_around(sel[dcol].to_numpy(float), centre)
-        _direction_axis_x(ax_d, np.concatenate([dmean - mean["ds"], dmean + mean["ds"], lidar_d,
-                                                every if use_profile else dmean]))
+        _direction_axis(ax_d, np.concatenate([dmean - mean["ds"], dmean + mean["ds"], lidar_d,
+                                              every if use_profile else dmean]),
+                        axis="x", nbins=7)
         ax_d.tick_params(labelleft=False)
         hd = a.height_distribution
         if len(hd):
@@ -274,24 +278,6 @@ def figure_profile(a: Assessment) -> Figure:
         ax_u.legend(loc="upper left", fontsize=7.5)
         fig.suptitle(f"Ten-minute wind profiles: {label}", fontsize=10.5)
     return fig
-
-
-def _direction_axis_x(ax, values: np.ndarray, *, min_range: float = 20.0) -> None:  # noqa: ANN001
-    v = np.asarray(values, float)
-    v = v[np.isfinite(v)]
-    if len(v):
-        lo, hi = float(v.min()), float(v.max())
-        if hi - lo < min_range:
-            c = (hi + lo) / 2
-            lo, hi = c - min_range / 2, c + min_range / 2
-        pad = 0.08 * (hi - lo)
-        ax.set_xlim(lo - pad, hi + pad)
-    ax.xaxis.set_major_locator(
-        matplotlib.ticker.MaxNLocator(nbins=7, integer=True, steps=[1, 2, 2.5, 5, 10])
-    )
-    ax.xaxis.set_major_formatter(
-        matplotlib.ticker.FuncFormatter(lambda t, _: f"{np.mod(round(t), 360):.0f}")
-    )
 
 
 # ----------------------------------------------------------------------------------------
