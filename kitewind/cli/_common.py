@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import shlex
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -130,3 +131,44 @@ class KitewindCommand(TyperCommand):
         if opts:
             with formatter.section("Options"):
                 formatter.write_dl(opts)
+
+
+def command_line(ctx: typer.Context, command: str) -> str:
+    """``kitewind COMMAND ...`` as typed, rebuilt from the parameters given on the command
+    line (for the provenance of reports): arguments as given, a flag for a boolean, a
+    repeated option once per value."""
+    parts = ["kitewind", command]
+    for param in ctx.command.params:
+        source = ctx.get_parameter_source(param.name)
+        if getattr(source, "name", None) != "COMMANDLINE":
+            continue
+        value = ctx.params[param.name]
+        if param.param_type_name == "argument":
+            parts += [str(v) for v in value] if isinstance(value, (list, tuple)) else [str(value)]
+        elif isinstance(value, bool):
+            parts.append(param.opts[0] if value else (param.secondary_opts or ["?"])[0])
+        else:
+            flag = max(param.opts, key=len)
+            for v in value if isinstance(value, (list, tuple)) else [value]:
+                parts += [flag, str(v)]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def parse_heights(text: str | None, option: str = "--heights") -> tuple[float, ...] | None:
+    """Heights in metres from ``"60,100,150"`` (``;`` also separates); ``None`` for ``None``.
+
+    Raises
+    ------
+    ConfigurationError
+        Unless every item is a positive number (one line naming ``option``).
+    """
+    if text is None:
+        return None
+    try:
+        values = tuple(float(v) for v in text.replace(";", ",").split(",") if v.strip())
+    except ValueError:
+        values = ()
+    if not values or min(values) <= 0:
+        raise ConfigurationError(f"{option} must be comma-separated positive heights in "
+                                 f"metres (e.g. 60,100,150), not {text!r}")
+    return values

@@ -3,31 +3,13 @@
 from __future__ import annotations
 
 import json
-import shlex
 from typing import Annotated
 
 import typer
 
-from ._common import check_choice, fail, handle_errors, progress_bar
+from ._common import check_choice, command_line, fail, handle_errors, progress_bar
 
 SETUPS: tuple[str, ...] = ("ground", "airborne", "gps")
-
-
-def _command_line(ctx: typer.Context) -> str:
-    """The command as typed, rebuilt from the parameters given on the command line."""
-    parts = ["kitewind", "campaign"]
-    for param in ctx.command.params:
-        source = ctx.get_parameter_source(param.name)
-        if getattr(source, "name", None) != "COMMANDLINE":
-            continue
-        value = ctx.params[param.name]
-        if param.param_type_name == "argument":
-            parts.append(str(value))
-        elif isinstance(value, bool):
-            parts.append(param.opts[0] if value else (param.secondary_opts or ["?"])[0])
-        else:
-            parts += [max(param.opts, key=len), str(value)]
-    return " ".join(shlex.quote(p) for p in parts)
 
 
 @handle_errors
@@ -112,7 +94,7 @@ def command(
         result = run_campaign(campaign, out, workers=workers, scheduler=scheduler,
                               dashboard=dashboard, progress=progress, on_cluster=on_cluster,
                               retry_failed=retry_failed, report=report,
-                              command_line=_command_line(ctx))
+                              command_line=command_line(ctx, "campaign"))
     for f in result.flights:
         line = f"{f['status']:8s} {f['name']}"
         if f.get("reason"):

@@ -8,22 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import handle_errors
-
-
-def _heights(text: str | None) -> list[float] | None:
-    from ..exceptions import ConfigurationError
-
-    if text is None:
-        return None
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise ConfigurationError(
-            f"--heights must be comma-separated numbers, not {text!r}") from None
-    if not values or any(v <= 0 for v in values):
-        raise ConfigurationError("--heights must be positive heights in metres")
-    return values
+from ._common import handle_errors, parse_heights
 
 
 @handle_errors
@@ -45,7 +30,7 @@ def command(
     from ..data_formats.results import jsonable, read_results
     from ..reports.profile import profile_windows
 
-    hs = _heights(heights)
+    hs = parse_heights(heights)
     if csv is not None and not csv.parent.exists():
         from ..exceptions import ConfigurationError
 

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import shlex
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from ._common import check_choice, handle_errors, progress_bar
+from ._common import check_choice, command_line, handle_errors, parse_heights, progress_bar
 
 #: Lidar formats --lidar-format accepts (kitewind.data_formats.lidar readers).
 #: Kept literal so that ``kitewind --help`` imports no reader; a test checks it against the
@@ -17,35 +16,6 @@ LIDAR_FORMATS: tuple[str, ...] = (
     "windcube_sta", "windcube_rtd", "windcube_v1_sta", "zephir_csv", "lidar_in_log",
     "tidy_csv",
 )
-
-
-def _command_line(ctx: typer.Context) -> str:
-    """The command as typed, rebuilt from the parameters given on the command line."""
-    parts = ["kitewind", "report"]
-    for param in ctx.command.params:
-        source = ctx.get_parameter_source(param.name)
-        if getattr(source, "name", None) != "COMMANDLINE":
-            continue
-        value = ctx.params[param.name]
-        if param.param_type_name == "argument":
-            parts.append(str(value))
-            continue
-        flag = max(param.opts, key=len)
-        for v in value if isinstance(value, (list, tuple)) else [value]:
-            parts += [flag, str(v)]
-    return " ".join(shlex.quote(p) for p in parts)
-
-
-def _heights(text: str | None) -> tuple[float, ...] | None:
-    if text is None:
-        return None
-    try:
-        values = tuple(float(v) for v in text.replace(";", ",").split(",") if v.strip())
-    except ValueError:
-        raise typer.BadParameter(f"{text!r}: give heights in metres, e.g. 60,100,150") from None
-    if not values or min(values) <= 0:
-        raise typer.BadParameter(f"{text!r}: give positive heights in metres, e.g. 60,100,150")
-    return values
 
 
 @handle_errors
@@ -149,7 +119,7 @@ def command(
         coverage_threshold=coverage,
         height_band=band,
         min_windows=min_windows,
-        heights=_heights(heights),
+        heights=parse_heights(heights),
         air_density=air_density,
     )
     with progress_bar("report") as progress:
@@ -165,7 +135,7 @@ def command(
             settings=settings,
             lidar_format=lidar_format,
             log=log,
-            command_line=_command_line(ctx),
+            command_line=command_line(ctx, "report"),
             progress=progress,
         )
     comp = result_.comparison

@@ -6,6 +6,7 @@ import warnings
 from pathlib import Path
 
 import pandas as pd
+import pytest
 from typer.testing import CliRunner
 
 from kitewind.cli.main import app
@@ -150,3 +151,16 @@ def test_report_help_names_every_registered_lidar_format():
     text = " ".join(result.stdout.split())
     for name in LIDAR_FORMATS:
         assert name in text, name
+
+
+def test_heights_parse_or_fail_with_one_line_naming_the_option():
+    """``--heights`` of ``report`` and ``profile``: one parser, a ConfigurationError (one
+    line, exit 1 through handle_errors) naming the option; ``;`` also separates."""
+    from kitewind.cli._common import parse_heights
+    from kitewind.exceptions import ConfigurationError
+
+    assert parse_heights(None) is None
+    assert parse_heights("60, 100;150") == (60.0, 100.0, 150.0)
+    for bad in ("100,abc", "", "0,100", "-5"):
+        with pytest.raises(ConfigurationError, match="--heights"):
+            parse_heights(bad)
