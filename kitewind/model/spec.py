@@ -334,10 +334,6 @@ class Layout:
         except ValueError:
             return -1
 
-    def has(self, name: str) -> bool:
-        """Whether the layout carries state ``name``."""
-        return self.index(name) >= 0
-
     def initial_std(self, overrides: dict[str, float] | None = None) -> np.ndarray:
         """Initial standard deviations in vector order (``overrides`` by state name)."""
         o = overrides or {}
