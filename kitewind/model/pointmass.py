@@ -75,6 +75,21 @@ with the line, which turns about the station: its velocity is ``v - (d / r) v_t`
 Read as the wing's airspeed, the 4-5 % slower crosswind speed of a pitot 11.5 m below the
 wing biased the pitot-scale state by 4 % and the wind by +0.4 m/s on the simulator.
 
+**Veer along the line** (with the ``veer`` state). The line's own loads carried by the
+ground (:func:`_line_ground_load`: the ground force, and the ``state``/``line`` angle
+models' turn of the line at the ground) see the profile's wind at each height: in a wind
+that veers going up, the wind below the line's end is backed by ``veer (1 - s) z_end``
+(from the wind at the kite, as the shear's ``s^alpha``: the KCU's few metres are left out),
+its drag pushes the line sideways, and the line leaves the ground turned by it. Without it
+the ``state`` angle model read that turn as the kite's position and the veer came out at
+half the truth (rigid EK30, 10 deg/100 m, with GPS: 5.4 -> 9.6; docs/validation.md). The
+tether's drag on the kite keeps one direction along the line: the veer changes it by about
+0.5 % of the kite's force (20 N of 5 kN on the EK30), inside the error of the lateral model
+(roll, side force), and letting the veer state follow it as well pulled the estimate to
+1.3 deg/100 m. Without a veer state the ground loads use the fixed ``P_LINE_VEER`` (0 in
+the estimator); the point-mass simulator, which flies this model, sets it to its field's
+veer, so its ground force and angles see the veer where the estimator's do.
+
 Tether drag, with ``sigma = s/L`` and the wind at the kite along the whole tether::
 
     F_Ds = 1/2 rho d c_Ds L int_0^1 g(sigma) |w - sigma v| (w - sigma v) dsigma
@@ -250,7 +265,8 @@ P_LINE_SHEAR = 31
 P_I_GROLL = 32
 P_GRAVITY_ROLL = 33
 P_PITOT_BELOW = 34
-NP = 35
+P_LINE_VEER = 35
+NP = 36
 PARAMETER_NAMES: tuple[str, ...] = (
     "air_density", "kite_area", "kite_mass", "kite_volume", "tether_mass_per_length",
     "tether_diameter", "tether_drag_coefficient", "drum_inertia", "drum_radius", "gravity",
@@ -260,7 +276,7 @@ PARAMETER_NAMES: tuple[str, ...] = (
     "profile_law", "roughness_length", "shear_exponent_fixed", "index_c_L_depower",
     "index_c_D_depower", "angle_model_error", "angle_model_frozen", "index_elevation_turn",
     "index_steering_offset", "line_shear_exponent", "index_gravity_roll",
-    "gravity_roll_fixed", "pitot_distance",
+    "gravity_roll_fixed", "pitot_distance", "line_veer",
 )
 assert len(PARAMETER_NAMES) == NP
 #: Backwards-compatible name of the ground-angle model switch.
@@ -458,6 +474,14 @@ def _gravity_roll(q, p):
 
 
 @numba.njit(cache=True)
+def _veer(q, p):
+    """Veer of the wind along the line for its ground loads: the ``veer`` state when
+    present, else the fixed ``P_LINE_VEER`` (0 in the estimator). [rad/m]"""
+    i = int(p[P_I_VEER])
+    return q[i] if i >= 0 else p[P_LINE_VEER]
+
+
+@numba.njit(cache=True)
 def _coefficients(q, u, p):
     """Effective ``(c_L, c_D)``: the powered values plus the depower input times their
     change to fully depowered (when the layout carries the depower states)."""
@@ -519,11 +543,12 @@ def _profile(q, z, p):
 
 @numba.njit(cache=True)
 def _line_ground_load(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, mu,
-                      dia, p):
+                      dia, p, veer=0.0):
     """The line's own loads carried by the ground: ``int_0^L (1 - s/L) q(s) ds``.
 
     ``q`` per length: the normal aerodynamic drag of the line element (relative wind
-    ``w s^line_shear - s v``), its weight ``-mu g e_z`` and its inertia ``-mu s a``, for a
+    ``w s^line_shear - s v``, the wind backed by ``veer (1 - s) z_end`` in a veering profile,
+    ``veer`` [rad/m]), its weight ``-mu g e_z`` and its inertia ``-mu s a``, for a
     straight line pivoting at the ground with velocity and acceleration growing linearly
     from the ground to the kite (``s = fraction of the line``). With ``lambda`` the tension
     the line takes from the kite, the force at the ground is ``lambda r + Q``: its magnitude
@@ -533,14 +558,23 @@ def _line_ground_load(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_s
     k = 0.5 * p[P_RHO] * dia * p[P_TETHER_CD]
     g = p[P_GRAVITY]
     sheared = line_shear != 0.0
+    turn = veer * rz * length  # the wind at the line's end against the wind at the ground
     q0 = 0.0
     q1 = 0.0
     q2 = 0.0
     for i in range(_QUAD_S.shape[0]):
         s = _QUAD_S[i]
         fw = s**line_shear if sheared else 1.0
-        u0 = fw * w0 - s * v0
-        u1 = fw * w1 - s * v1
+        if turn != 0.0:
+            # below the end the wind has turned less: back by turn (1 - s), counter-clockwise
+            d = turn * (1.0 - s)
+            cs = math.cos(d)
+            sn = math.sin(d)
+            u0 = fw * (cs * w0 - sn * w1) - s * v0
+            u1 = fw * (sn * w0 + cs * w1) - s * v1
+        else:
+            u0 = fw * w0 - s * v0
+            u1 = fw * w1 - s * v1
         u2 = -s * v2
         ur = u0 * rx + u1 * ry + u2 * rz
         u0 -= ur * rx
@@ -686,7 +720,7 @@ def _line_turn(q, u, lam, p):
     g0, g1, g2 = _line_ground_load(rx, ry, rz, length, k * q[_IV0], k * q[_IV0 + 1],
                                    k * q[_IV0 + 2], k * q[_IA0], k * q[_IA0 + 1],
                                    k * q[_IA0 + 2], w0, w1, shear, p[P_ANGLE_MU],
-                                   p[P_ANGLE_DIAMETER], p)
+                                   p[P_ANGLE_DIAMETER], p, _veer(q, p))
     tension = u[U_ANGLE_TENSION]
     if not (tension > 1.0):
         tension = lam if lam > 1.0 else 1.0
@@ -730,7 +764,8 @@ def _write_measurements(q, u, lam, va2, p, out):
         k = length / r  # the kite's velocity and acceleration scaled to the line's end
         g0, g1, g2 = _line_ground_load(rx, ry, rz, length, k * v0, k * v1, k * v2,
                                        k * q[_IA0], k * q[_IA0 + 1], k * q[_IA0 + 2], w0, w1,
-                                       shear, p[P_TETHER_MU], p[P_TETHER_DIAMETER], p)
+                                       shear, p[P_TETHER_MU], p[P_TETHER_DIAMETER], p,
+                                       _veer(q, p))
         f0 = lam * rx + g0
         f1 = lam * ry + g1
         f2 = lam * rz + g2
@@ -885,7 +920,7 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
                     angle_model_error: float = 0.25,
                     angle_model_frozen: bool = True,
                     line_shear_exponent: float = 1.0 / 7.0,
-                    gravity_roll: float = 0.0) -> np.ndarray:
+                    gravity_roll: float = 0.0, line_veer: float = 0.0) -> np.ndarray:
     """Parameter vector ``p`` of the model from a system description.
 
     Parameters
@@ -953,6 +988,11 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
         computed at the prior mean to every sigma point (the turn is then a correction, not
         a source of information about the kite's velocity or the wind), instead of each
         sigma point's own.
+    line_veer : float
+        Veer of the wind along the line below the kite in its ground loads when the layout
+        has no ``veer`` state (the wind below the line's end is backed by ``line_veer`` per
+        metre; 0: one direction along the line; module docstring). The point-mass simulator
+        sets its field's veer. [rad/m]
 
     Returns
     -------
@@ -1026,6 +1066,7 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
     p[P_I_GROLL] = layout.index("gravity_roll")
     p[P_GRAVITY_ROLL] = gravity_roll
     p[P_PITOT_BELOW] = _pitot_offset(system)
+    p[P_LINE_VEER] = line_veer
     return p
 
 

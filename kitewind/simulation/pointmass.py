@@ -82,6 +82,7 @@ from ..model.pointmass import (
     P_KITE_MASS,
     P_KITE_VOLUME,
     P_LINE_SHEAR,
+    P_LINE_VEER,
     P_PITOT_BELOW,
     P_RHO,
     P_SHEAR_FIXED,
@@ -492,8 +493,9 @@ def _ground_measurements(out, line_shear, p):
     """Tension and tether angles at the ground for every recorded row.
 
     The line is the estimator's: straight, pivoting at the ground, carrying its own drag,
-    weight and inertia (:func:`kitewind.model.pointmass._line_ground_load`); the force at
-    the ground is ``lambda r + Q`` and the line leaves the ground along it.
+    weight and inertia (:func:`kitewind.model.pointmass._line_ground_load`) in the field's
+    shear and veer below the kite; the force at the ground is ``lambda r + Q`` and the line
+    leaves the ground along it.
     """
     n = out.shape[0]
     res = np.empty((n, 3))
@@ -509,7 +511,8 @@ def _ground_measurements(out, line_shear, p):
         g0, g1, g2 = _line_ground_load(rx, ry, rz, length, k * out[j, 3], k * out[j, 4],
                                        k * out[j, 5], k * out[j, 6], k * out[j, 7],
                                        k * out[j, 8], out[j, 15], out[j, 16], line_shear,
-                                       p[P_TETHER_MU], p[P_TETHER_DIAMETER], p)
+                                       p[P_TETHER_MU], p[P_TETHER_DIAMETER], p,
+                                       p[P_LINE_VEER])
         f0 = lam * rx + g0
         f1 = lam * ry + g1
         f2 = lam * rz + g2
@@ -517,7 +520,8 @@ def _ground_measurements(out, line_shear, p):
         a0, a1, a2 = _line_ground_load(rx, ry, rz, length, k * out[j, 3], k * out[j, 4],
                                        k * out[j, 5], k * out[j, 6], k * out[j, 7],
                                        k * out[j, 8], out[j, 15], out[j, 16], line_shear,
-                                       p[P_ANGLE_MU], p[P_ANGLE_DIAMETER], p)
+                                       p[P_ANGLE_MU], p[P_ANGLE_DIAMETER], p,
+                                       p[P_LINE_VEER])
         ar = a0 * rx + a1 * ry + a2 * rz
         t0 = force * rx + a0 - ar * rx
         t1 = force * ry + a1 - ar * ry
@@ -623,6 +627,7 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
     line_shear = float(wind.shear_exponent) if wind.shear == "power" else 0.0
     p[P_SHEAR_FIXED] = line_shear
     p[P_LINE_SHEAR] = line_shear
+    p[P_LINE_VEER] = float(wind.veer)  # and its veer (in the line's ground loads)
     cp = ctrl._vector()
     wargs = wind.kernel_args()
     wargs_mean = wind.kernel_args(turbulence=False)

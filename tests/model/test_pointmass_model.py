@@ -509,3 +509,51 @@ def test_pitot_on_the_line_reads_the_airspeed_of_its_own_place():
     assert at_wing[Z_AIRSPEED_SQUARED] == pytest.approx(np.sum((w3 - v) ** 2), rel=1e-12)
     v_pitot = crosswind * (r - 11.5) / r + 3.0 * rhat
     assert at_kcu[Z_AIRSPEED_SQUARED] == pytest.approx(np.sum((w3 - v_pitot) ** 2), rel=1e-12)
+
+
+def test_line_below_the_kite_sees_the_veered_wind():
+    # With a veer state, the wind along the line is the profile's at each height: in a wind
+    # that veers (turns clockwise going up) the wind below the kite is backed, so its drag
+    # pushes the line to the left of the downwind kite and the line leaves the ground turned
+    # that way. Checked against a brute-force integral that calls the model's own profile at
+    # the height of each line element (one source for the sign convention).
+    from kitewind.model import pointmass as pm
+    from kitewind.model import spec
+
+    layout = spec.Layout(("shear_exponent", "veer"))
+    length, tension, el = 300.0, 800.0, math.radians(35.0)
+    r = np.array([math.cos(el), 0.0, math.sin(el)])
+    u = input_vector(length=length, reelout_speed=0.0, angle_line_tension=tension)
+
+    def case(veer):
+        p = pack_parameters(SYSTEM, layout=layout, reference_height=length * r[2],
+                            angle_model="line", angle_model_frozen=False)
+        q = np.zeros(layout.n)
+        q[: NX] = state_vector(length * r, np.zeros(3), np.array([9.0, 0.0]), c_L=0.8,
+                               c_D=0.15, c_u=0.3)
+        q[layout.index("shear_exponent")] = 0.0
+        q[layout.index("veer")] = veer
+        return p, q
+
+    veer = math.radians(10.0) / 100.0
+    p, q = case(veer)
+    w0, w1, line_shear = pm._profile(q, length * r[2], p)
+    load = np.array(pm._line_ground_load(r[0], r[1], r[2], length, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                         0.0, w0, w1, line_shear, p[P_TETHER_MU],
+                                         p[P_TETHER_DIAMETER], p, veer))
+    s = np.linspace(0.0, 1.0, 20001)
+    k = 0.5 * p[P_RHO] * p[P_TETHER_DIAMETER] * p[P_TETHER_CD]
+    q_s = np.zeros((s.size, 3))
+    for i, si in enumerate(s):
+        a, b, _ = pm._profile(q, si * length * r[2], p)
+        un = np.array([a, b, 0.0])
+        un -= (un @ r) * r
+        q_s[i] = k * np.linalg.norm(un) * un - np.array([0, 0, p[P_TETHER_MU] * 9.81])
+    expected = np.trapezoid(q_s * (1.0 - s)[:, None], s, axis=0) * length
+    assert expected[1] > 0.0  # the backed wind below pushes the line to +y (left, downwind)
+    # 5-point Gauss-Legendre on a smooth integrand
+    np.testing.assert_allclose(load, expected, rtol=1e-4, atol=1e-3)
+    # the line model's angle at the ground turns with it; without veer it stays on the chord
+    p0, q0 = case(0.0)
+    assert hx(q0, u, p0)[Z_AZIMUTH] == pytest.approx(0.0, abs=1e-12)
+    assert hx(q, u, p)[Z_AZIMUTH] > math.radians(0.05)
