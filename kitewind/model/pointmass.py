@@ -266,7 +266,9 @@ P_I_GROLL = 32
 P_GRAVITY_ROLL = 33
 P_PITOT_BELOW = 34
 P_LINE_VEER = 35
-NP = 36
+P_POW_EXPONENT = 36
+P_POW0 = 37
+NP = 42
 PARAMETER_NAMES: tuple[str, ...] = (
     "air_density", "kite_area", "kite_mass", "kite_volume", "tether_mass_per_length",
     "tether_diameter", "tether_drag_coefficient", "drum_inertia", "drum_radius", "gravity",
@@ -276,7 +278,8 @@ PARAMETER_NAMES: tuple[str, ...] = (
     "profile_law", "roughness_length", "shear_exponent_fixed", "index_c_L_depower",
     "index_c_D_depower", "angle_model_error", "angle_model_frozen", "index_elevation_turn",
     "index_steering_offset", "line_shear_exponent", "index_gravity_roll",
-    "gravity_roll_fixed", "pitot_distance", "line_veer",
+    "gravity_roll_fixed", "pitot_distance", "line_veer", "line_power_exponent",
+    "line_power_0", "line_power_1", "line_power_2", "line_power_3", "line_power_4",
 )
 assert len(PARAMETER_NAMES) == NP
 #: Backwards-compatible name of the ground-angle model switch.
@@ -402,9 +405,13 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
         t0 = 0.0
         t1 = 0.0
         t2 = 0.0
+        tab = line_shear == p[P_POW_EXPONENT]
         for i in range(_QUAD_S.shape[0]):
             s = _QUAD_S[i]
-            fw = s**line_shear if sheared else 1.0
+            if tab:
+                fw = p[P_POW0 + i]
+            else:
+                fw = s**line_shear if sheared else 1.0
             u0 = fw * w0 - s * v0
             u1 = fw * w1 - s * v1
             u2 = fw * w2 - s * v2
@@ -562,9 +569,13 @@ def _line_ground_load(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_s
     q0 = 0.0
     q1 = 0.0
     q2 = 0.0
+    tab = line_shear == p[P_POW_EXPONENT]
     for i in range(_QUAD_S.shape[0]):
         s = _QUAD_S[i]
-        fw = s**line_shear if sheared else 1.0
+        if tab:
+            fw = p[P_POW0 + i]
+        else:
+            fw = s**line_shear if sheared else 1.0
         if turn != 0.0:
             # below the end the wind has turned less: back by turn (1 - s), counter-clockwise
             d = turn * (1.0 - s)
@@ -1062,12 +1073,26 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
     p[P_SHEAR_FIXED] = shear_exponent
     p[P_ANGLE_MODEL_ERROR] = angle_model_error
     p[P_ANGLE_FROZEN] = 1.0 if angle_model_frozen else 0.0
-    p[P_LINE_SHEAR] = line_shear_exponent
+    set_line_shear(p, line_shear_exponent)
     p[P_I_GROLL] = layout.index("gravity_roll")
     p[P_GRAVITY_ROLL] = gravity_roll
     p[P_PITOT_BELOW] = _pitot_offset(system)
     p[P_LINE_VEER] = line_veer
     return p
+
+
+def set_line_shear(p: np.ndarray, exponent: float) -> None:
+    """Set the power-law exponent of the wind along the line below the kite (``P_LINE_SHEAR``)
+    and the table of its quadrature factors ``s_i**exponent``, in place.
+
+    The kernels take the factors from the table when the exponent they are given equals the
+    table's (one wind, or a fixed shear) and compute them otherwise (a shear state): the
+    same numbers either way, without five ``pow`` calls per line integral.
+    """
+    p[P_LINE_SHEAR] = exponent
+    p[P_POW_EXPONENT] = exponent
+    for i, s in enumerate(_QUAD_S):
+        p[P_POW0 + i] = float(s) ** float(exponent) if exponent != 0.0 else 1.0
 
 
 def _pitot_offset(system: Any) -> float:

@@ -81,7 +81,6 @@ from ..model.pointmass import (
     P_KCU_DISTANCE,
     P_KITE_MASS,
     P_KITE_VOLUME,
-    P_LINE_SHEAR,
     P_LINE_VEER,
     P_PITOT_BELOW,
     P_RHO,
@@ -93,6 +92,7 @@ from ..model.pointmass import (
     _line_ground_load,
     fx_into,
     pack_parameters,
+    set_line_shear,
 )
 from .sensors import sample_sensors
 from .truth import make_raw_table, truth_table
@@ -626,7 +626,7 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
     # the wind along the line follows the field's power law below the kite
     line_shear = float(wind.shear_exponent) if wind.shear == "power" else 0.0
     p[P_SHEAR_FIXED] = line_shear
-    p[P_LINE_SHEAR] = line_shear
+    set_line_shear(p, line_shear)
     p[P_LINE_VEER] = float(wind.veer)  # and its veer (in the line's ground loads)
     cp = ctrl._vector()
     wargs = wind.kernel_args()

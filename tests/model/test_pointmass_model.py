@@ -557,3 +557,25 @@ def test_line_below_the_kite_sees_the_veered_wind():
     p0, q0 = case(0.0)
     assert hx(q0, u, p0)[Z_AZIMUTH] == pytest.approx(0.0, abs=1e-12)
     assert hx(q, u, p)[Z_AZIMUTH] > math.radians(0.05)
+
+
+def test_line_shear_table_gives_the_same_numbers_as_pow():
+    # the kernels take s_i**alpha of the line's wind from a table in p when alpha is the
+    # packed one; a p whose table is for another exponent takes the pow path: same bits
+    from kitewind.model import pointmass as pm
+
+    p = pack_parameters(SYSTEM, force_model="ground", all_lines=True,
+                        line_shear_exponent=0.19)
+    slow = p.copy()
+    slow[pm.P_POW_EXPONENT] = math.nan  # never equal: the kernels compute the powers
+    x, v, w = _flying_state()
+    q = state_vector(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3)
+    u = input_vector(steering=0.2, length=float(np.linalg.norm(x)), reelout_speed=2.0)
+    for pp in (p, slow):
+        assert pp[pm.P_LINE_SHEAR] == 0.19
+    assert np.array_equal(hx(q, u, p), hx(q, u, slow))
+    assert np.array_equal(fx(q, u, p, 0.01), fx(q, u, slow, 0.01))
+    # and the shear matters here, so the comparison tests something
+    flat = pack_parameters(SYSTEM, force_model="ground", all_lines=True,
+                           line_shear_exponent=0.0)
+    assert not np.array_equal(hx(q, u, p), hx(q, u, flat))
