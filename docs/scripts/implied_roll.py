@@ -6,7 +6,9 @@ fixed ``--gravity-roll``) reproduces the true kite acceleration and the logged g
 given the true wind at the kite. Then regress the implied roll angle ``psi = c_u u`` on the
 steering alone and on the steering plus the weight's span term
 ``sin(course) cos(elevation) / |v_a|^2``, and print both R^2. This is how the missing
-passive roll was found (docs/validation.md: 0.58 -> 0.94 on the Kitepower 9 m/s log).
+passive roll was found (docs/validation.md: 0.58 -> 0.94 on the Kitepower 9 m/s log). Also
+the implied c_L and c_D regressed on the inflow angle (the apparent wind's angle out of the
+plane across the line; docs/validation.md, the 7 m/s Kitepower item).
 
 Usage::
 
@@ -98,12 +100,25 @@ def main() -> None:
 
     r2_steer, _ = r2((steering,))
     r2_weight, coef = r2((steering, np.sin(course) * np.cos(elevation) / va2))
-    print(json.dumps({"samples": len(d), "gravity_roll": args.gravity_roll,
-                      "median_c_L": round(float(d["c_L"].median()), 3),
-                      "median_c_D": round(float(d["c_D"].median()), 3),
-                      "r2_steering": round(float(r2_steer), 3),
-                      "r2_steering_and_weight_span_term": round(float(r2_weight), 3),
-                      "coefficients": [round(float(c), 4) for c in coef]}))
+    out = {"samples": len(d), "gravity_roll": args.gravity_roll,
+           "median_c_L": round(float(d["c_L"].median()), 3),
+           "median_c_D": round(float(d["c_D"].median()), 3),
+           "r2_steering": round(float(r2_steer), 3),
+           "r2_steering_and_weight_span_term": round(float(r2_weight), 3),
+           "coefficients": [round(float(c), 4) for c in coef]}
+    # the inflow angle: the apparent wind's angle out of the plane across the line, which a
+    # wing pitched by its bridle against the line sees as a change of its angle of attack
+    va = w - v
+    inflow = np.degrees(np.arcsin(np.sum(va * rhat, axis=1) / np.linalg.norm(va, axis=1)))
+    out["inflow_angle_deg_mean_std"] = [round(float(inflow.mean()), 1),
+                                        round(float(inflow.std()), 1)]
+    for name in ("c_L", "c_D"):
+        y = d[name].to_numpy()
+        design = np.c_[inflow, np.ones(len(y))]
+        c, *_ = np.linalg.lstsq(design, y, rcond=None)
+        out[f"{name}_per_deg_inflow"] = round(float(c[0]), 4)
+        out[f"{name}_inflow_r2"] = round(float(1.0 - np.var(y - design @ c) / np.var(y)), 2)
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":
