@@ -343,6 +343,8 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
     ry = x1 * inv_r
     rz = x2 * inv_r
     rho = p[P_RHO]
+    length = _line_length(r, p)
+    hung = p[P_KITE_MASS] + 0.5 * p[P_TETHER_MU] * length  # the mass whose weight acts here
     # airspeed v_a = w - v
     a0 = w0 - v0
     a1 = w1 - v1
@@ -390,12 +392,10 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
             # the wing hangs in its bridle: it rolls passively until its lift carries the
             # fraction k_roll of the weight's component along the span (s2 is the span's
             # vertical component; the weight along the span is -m g s2)
-            side = k_roll * (p[P_KITE_MASS] + 0.5 * p[P_TETHER_MU] * _line_length(r, p)) \
-                * p[P_GRAVITY] * s2
+            side = k_roll * hung * p[P_GRAVITY] * s2
             f0 += side * s0
             f1 += side * s1
             f2 += side * s2
-    length = _line_length(r, p)
     # tether drag: 1/2 rho d c_Ds L int g(s) |w(s) - s v| (w(s) - s v) ds
     kd = 0.5 * rho * p[P_TETHER_DIAMETER] * p[P_TETHER_CD] * length
     if kd > 0.0:
@@ -430,7 +430,7 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
         f1 += kd * t1
         f2 += kd * t2
     # gravity on the kite and half the tether
-    f2 -= (p[P_KITE_MASS] + 0.5 * p[P_TETHER_MU] * length) * p[P_GRAVITY]
+    f2 -= hung * p[P_GRAVITY]
     return f0, f1, f2, va2, r
 
 
