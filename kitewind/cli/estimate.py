@@ -104,7 +104,7 @@ def command(
     from ..estimation._compile import kernels_cached
 
     if not kernels_cached():
-        typer.echo("compiling kernels, first run only (about a minute)", err=True)
+        typer.echo("compiling kernels, first run only (15-30 s)", err=True)
     with progress_bar("estimating") as progress:
         result = estimate(flight, system=sys_obj, setup=setup, smooth=smooth, rate=rate,
                           winch_mode=winch_mode, progress=progress, wind_profile=wind_profile,

@@ -76,29 +76,35 @@ def call_smooth_segment(*args: Any) -> None:
     _get("smooth_segment", (), args)(*args)
 
 
+def _cache_folder() -> str:
+    """The folder numba caches the kernels module in (its own locator's choice)."""
+    import os
+
+    try:
+        return str(_kernels.tria_split._cache._cache_path)
+    except AttributeError:  # pragma: no cover - a numba without this private attribute
+        if nb.config.CACHE_DIR:
+            return str(nb.config.CACHE_DIR)
+        return os.path.join(os.path.dirname(_kernels.__file__), "__pycache__")
+
+
 def kernels_cached() -> bool:
     """Whether numba's disk cache already holds the filter kernels.
 
     ``False`` on the first run after an install or an update (the kernels then compile, for
-    about a minute); the CLI says so instead of going silent. The check looks for the filter
-    and smoother kernels' cache index, newer than their source, where numba keeps it (next to
-    the module, or under ``NUMBA_CACHE_DIR``).
+    15-30 s); the CLI says so instead of going silent. The check looks for the filter and
+    smoother kernels' cache index, newer than their source, in the folder numba itself
+    caches this module in: next to the module, under ``NUMBA_CACHE_DIR`` when that is set,
+    or in the user's cache folder when the package folder is read-only.
     """
     import glob
     import os
 
-    source = _kernels.__file__
-    folders = [os.path.join(os.path.dirname(source), "__pycache__")]
-    if nb.config.CACHE_DIR:
-        folders.append(str(nb.config.CACHE_DIR))
-    stamp = os.path.getmtime(source)
+    folder = _cache_folder()
+    stamp = os.path.getmtime(_kernels.__file__)
     for kernel in ("filter_chunk", "smooth_segment"):
-        found = False
-        for folder in folders:
-            for index in glob.glob(os.path.join(folder, "**", f"_kernels.{kernel}-*.nbi"),
-                                   recursive=True):
-                if os.path.getmtime(index) >= stamp:
-                    found = True
-        if not found:
+        indexes = glob.glob(os.path.join(folder, "**", f"_kernels.{kernel}-*.nbi"),
+                            recursive=True)
+        if not any(os.path.getmtime(index) >= stamp for index in indexes):
             return False
     return True

@@ -279,7 +279,9 @@ def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, noise_from
             zi = hx(X[i], uk, p)
             for j in range(m):
                 Z[i, j] = zi[j]
-    mu = 0
+    # typed int64 from the start: a literal 0 here made numba compile tria_split and
+    # solve_lower_vec a second and third time for its transient Literal[int](0) type
+    mu = np.int64(0)
     for j in range(m):
         if not np.isfinite(zk[j]):
             continue

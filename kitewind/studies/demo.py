@@ -100,7 +100,7 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
 
     t = time.perf_counter()
     if stage and not kernels_cached():
-        stage("estimate: compiling the filter kernels (first run only, about a minute)")
+        stage("estimate: compiling the filter kernels (first run only, 15-30 s)")
     result = estimate(sim.log, setup=setup, smooth=True)
     result.write(files["estimate"])
     timings["estimate"] = time.perf_counter() - t
