@@ -27,7 +27,7 @@ import io
 import json
 import math
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -195,28 +195,96 @@ def _kind_of(path: Path) -> str:
                       " suffix")
 
 
+def _arrow_table(frame: pd.DataFrame, *, units: dict[str, str], what: str) -> Any:
+    """The frame as an Arrow table with the columns' units and the layout header."""
+    import pyarrow as pa
+
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    fields = [f.with_metadata({"unit": units[f.name]}) for f in table.schema]
+    meta = dict(table.schema.metadata or {})
+    meta[SCHEMA_KEY.encode()] = json.dumps({"version": RESULTS_VERSION, "kind": what}).encode()
+    return table.cast(pa.schema(fields, metadata=meta))
+
+
 def _write_table(frame: pd.DataFrame, path: Path, *, kind: str, units: dict[str, str],
                  what: str) -> None:
     if kind == "parquet":
-        import pyarrow as pa
         import pyarrow.parquet as pq
 
-        table = pa.Table.from_pandas(frame, preserve_index=False)
-        fields = [f.with_metadata({"unit": units[f.name]}) for f in table.schema]
-        meta = dict(table.schema.metadata or {})
-        meta[SCHEMA_KEY.encode()] = json.dumps({"version": RESULTS_VERSION, "kind": what}).encode()
-        table = table.cast(pa.schema(fields, metadata=meta))
-        pq.write_table(table, path)
+        pq.write_table(_arrow_table(frame, units=units, what=what), path)
         return
+    header = {"version": RESULTS_VERSION, "kind": what, "units": units}
+    with open(path, "w", encoding="utf-8", newline="") as handle:
+        handle.write(f"{CSV_TAG} {json.dumps(header)}\n")
+        _csv_frame(frame).to_csv(handle, index=False, float_format="%.9g",
+                                 lineterminator="\n")
+
+
+def _csv_frame(frame: pd.DataFrame) -> pd.DataFrame:
+    """A copy with the times as ISO 8601 UTC text."""
     out = frame.copy()
     if "time" in out.columns:
         stamps = pd.DatetimeIndex(out["time"])
         stamps = stamps.tz_localize("UTC") if stamps.tz is None else stamps.tz_convert("UTC")
         out["time"] = stamps.strftime("%Y-%m-%dT%H:%M:%S.%fZ")
-    header = {"version": RESULTS_VERSION, "kind": what, "units": units}
-    with open(path, "w", encoding="utf-8", newline="") as handle:
-        handle.write(f"{CSV_TAG} {json.dumps(header)}\n")
-        out.to_csv(handle, index=False, float_format="%.9g", lineterminator="\n")
+    return out
+
+
+def write_results_chunked(frames: Iterable[pd.DataFrame], summary: Mapping[str, Any],
+                          path: str | Path, *,
+                          units: Mapping[str, str] | None = None) -> list[Path]:
+    """:func:`write_results` for a table given as consecutive row blocks.
+
+    A Parquet file gets one row group per block, so the whole table is never in memory
+    (a 10-hour log's results are about 1 GB as one frame); a CSV is written block by
+    block. Every block is checked (:func:`check_physical`) before it is written, and
+    nothing is left on disk if any block fails. Reading the file back gives the same table
+    as :func:`write_results` of the blocks concatenated.
+
+    Raises
+    ------
+    EstimationError, FormatError, FileNotFoundError
+        As :func:`write_results`; ``FormatError`` also for no blocks at all.
+    """
+    path = Path(path)
+    kind = _kind_of(path)
+    text = json.dumps(jsonable(dict(summary)), indent=2, allow_nan=False) + "\n"
+    summary_path = _summary_path(path)
+    with atomic_path(path) as tmp_table, atomic_path(summary_path) as tmp_summary:
+        writer = None
+        column_units: dict[str, str] = {}
+        try:
+            for k, frame in enumerate(frames):
+                check_physical(frame, source=str(path))
+                if k == 0:
+                    column_units = units_for(list(frame.columns), units)
+                if kind == "parquet":
+                    import pyarrow.parquet as pq
+
+                    table = _arrow_table(frame, units=column_units, what="results")
+                    if writer is None:
+                        writer = pq.ParquetWriter(tmp_table, table.schema)
+                    writer.write_table(table.cast(writer.schema))
+                else:
+                    if k == 0:
+                        _write_table(frame, tmp_table, kind=kind, units=column_units,
+                                     what="results")
+                    else:
+                        _append_csv(frame, tmp_table)
+                    writer = True
+        finally:
+            if writer is not None and writer is not True:
+                writer.close()
+        if writer is None:
+            raise FormatError(f"{path}: no rows to write")
+        tmp_summary.write_text(text, encoding="utf-8")
+    return [path, summary_path]
+
+
+def _append_csv(frame: pd.DataFrame, path: Path) -> None:
+    with open(path, "a", encoding="utf-8", newline="") as handle:
+        _csv_frame(frame).to_csv(handle, index=False, header=False, float_format="%.9g",
+                                 lineterminator="\n")
 
 
 def _read_table(path: Path) -> tuple[pd.DataFrame, dict[str, str], dict[str, Any]]:

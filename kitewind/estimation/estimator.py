@@ -258,6 +258,15 @@ def estimate(log: FlightLog, *, system: System | None = None,
     # smoothed state (an input, with its own uncertainty).
     passes = 1 + (max(int(opts.line_passes), 1) if angle_model == "line-passes" else 0)
     dtype = np.float32 if n_total > opts.low_memory_steps else np.float64
+    n = layout.n
+    # the passes write their rows straight into the result's arrays (views of the flying
+    # part): no second copy of a long log's states
+    mean = np.full((n_total, n), np.nan, dtype=dtype)
+    std = np.full((n_total, n), np.nan, dtype=dtype)
+    fmean = fstd = None
+    if opts.smooth:
+        fmean = np.full((n_total, n), np.nan, dtype=dtype)
+        fstd = np.full((n_total, n), np.nan, dtype=dtype)
     turn = None
     pass_info = []
     for k_pass in range(passes):
@@ -286,35 +295,31 @@ def estimate(log: FlightLog, *, system: System | None = None,
                                        alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa)
         last = k_pass == passes - 1
         run_opts = opts if last else replace(opts, smooth=True)
-        mean_seg, std_seg, fmean_seg, fstd_seg, out = _run(
-            x0, S0, problem, dtype=dtype, opts=run_opts,
-            n_burn=min(int(opts.burn_in_seconds / dt), problem.n_steps - 1),
-            progress=progress if last else None)
+        if last and dtype != problem.z.dtype:
+            # the filter reads float32 measurements as they are: drop the float64 copy
+            problem = replace(problem, z=problem.z.astype(dtype))
+        out = _run(x0, S0, problem, opts=run_opts,
+                   n_burn=min(int(opts.burn_in_seconds / dt), problem.n_steps - 1),
+                   progress=progress if last else None,
+                   rows=(mean[seg], std[seg],
+                         fmean[seg] if fmean is not None else None,
+                         fstd[seg] if fstd is not None else None))
         pass_info.append({"angle_model": model,
                           "mean_nis_per_dof": float(np.nansum(out["nis"])
                                                     / max(int(np.sum(out["dof"])), 1))})
         if not last:
             p_line = kite_model.pack_parameters(system, layout=layout,
                                                 **{**model_options, "angle_model": "line"})
-            turn = kite_model.line_turn(np.ascontiguousarray(mean_seg, dtype=np.float64),
+            turn = kite_model.line_turn(np.ascontiguousarray(mean[seg], dtype=np.float64),
                                         problem.u, p_line)
             bad = ~np.isfinite(turn[:, 0])
             turn[bad] = 0.0
             pass_info[-1]["mean_turn_deg"] = float(np.degrees(np.nanmean(
                 np.hypot(turn[:, 0], turn[:, 1]))))
 
-    n = layout.n
-    mean = np.full((n_total, n), np.nan, dtype=dtype)
-    std = np.full((n_total, n), np.nan, dtype=dtype)
-    mean[seg], std[seg] = mean_seg, std_seg
     nis = np.full(n_total, np.nan)
     dof = np.zeros(n_total, dtype=np.int64)
     nis[seg], dof[seg] = out["nis"], out["dof"]
-    fmean = fstd = None
-    if fmean_seg is not None:
-        fmean = np.full((n_total, n), np.nan, dtype=dtype)
-        fstd = np.full((n_total, n), np.nan, dtype=dtype)
-        fmean[seg], fstd[seg] = fmean_seg, fstd_seg
     flags = dict(speed_std=opts.converged_speed_std, direction_std=opts.converged_direction_std,
                  nis=nis, dof=dof, window=int(round(30.0 * timeline.rate)),
                  downwind_window=int(round(600.0 * timeline.rate)))
@@ -464,22 +469,26 @@ def _resolve_tuning(given: Tuning | dict | str | Path | None, system: System) ->
                              f"{type(given).__name__}")
 
 
-def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, dtype: Any,
-         opts: EstimatorOptions, n_burn: int, progress: ProgressCallback | None) -> tuple:
+def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: EstimatorOptions,
+         n_burn: int, progress: ProgressCallback | None, rows: tuple) -> dict:
     """Burn-in without the innovation gate, then the gated filter (and smoother).
 
     The start-up state can be far off (the wind is a guess); a gate would then reject the
     very measurements that pull it in, and the filter would run open loop. So the first
     ``n_burn`` steps run ungated, and the gated pass starts from their posterior. The
     burn-in rows keep their forward-filter estimate (they are flagged not converged).
+
+    ``rows`` are ``(mean, std, filter_mean, filter_std)``, arrays of the problem's steps
+    (the filtered pair None without smoothing) that the passes write into, in their dtype.
     """
+    mean, std, fmean, fstd = rows
+    dtype = mean.dtype
     common = problem.filter_kwargs(alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa)
     fx, hx = common.pop("fx"), common.pop("hx")
     u, z = common.pop("u"), common.pop("z").astype(dtype, copy=False)
     rest = {**common, "dtype": dtype}
     smooth = opts.smooth
     N = z.shape[0]
-    parts_mean, parts_std, parts_fmean, parts_fstd = [], [], [], []
     nis = np.zeros(N)
     dof = np.zeros(N, dtype=np.int64)
     rejected = accepted = None
@@ -488,10 +497,9 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, dtype: Any,
     if n_burn > 0:
         burn = run_filter(fx, hx, x0=x0, S0=S0, u=u[:n_burn + 1], z=_with_empty_last(z, n_burn),
                           gate_probability=None, **rest)
-        parts_mean.append(burn.x[:n_burn])
-        parts_std.append(burn.std[:n_burn])
-        parts_fmean.append(burn.x[:n_burn])
-        parts_fstd.append(burn.std[:n_burn])
+        mean[:n_burn], std[:n_burn] = burn.x[:n_burn], burn.std[:n_burn]
+        if fmean is not None:
+            fmean[:n_burn], fstd[:n_burn] = burn.x[:n_burn], burn.std[:n_burn]
         nis[:n_burn], dof[:n_burn] = burn.nis[:n_burn], burn.dof[:n_burn]
         rejected, accepted = burn.rejected.copy(), burn.accepted.copy()
         # the last row of the burn-in run has no measurement: its mean and factor are the
@@ -499,26 +507,30 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, dtype: Any,
         x0, S0 = burn.x_final, burn.S_final
         _add_numerics(numerics, burn)
         start = n_burn
-    runner = run_smoother if smooth else run_filter
-    main = runner(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
-                  gate_probability=opts.gate_probability, gate_mode=opts.gate_mode,
-                  progress=progress, **rest)
-    parts_mean.append(main.x)
-    parts_std.append(main.std)
+
+    def into(x_rows: np.ndarray, std_rows: np.ndarray) -> Any:
+        def sink(a: int, b: int, x_block: np.ndarray, std_block: np.ndarray) -> None:
+            x_rows[start + a:start + b] = x_block
+            std_rows[start + a:start + b] = std_block
+        return sink
+
     if smooth:
-        parts_fmean.append(main.x_filter)
-        parts_fstd.append(main.std_filter)
+        keep = fmean is not None
+        main = run_smoother(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
+                            gate_probability=opts.gate_probability, gate_mode=opts.gate_mode,
+                            progress=progress, sink=into(mean, std),
+                            filter_sink=into(fmean, fstd) if keep else None,
+                            return_filter=keep, **rest)
+    else:
+        main = run_filter(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
+                          gate_probability=opts.gate_probability, gate_mode=opts.gate_mode,
+                          progress=progress, sink=into(mean, std), **rest)
     nis[start:], dof[start:] = main.nis, main.dof
     rejected = main.rejected if rejected is None else rejected + main.rejected
     accepted = main.accepted if accepted is None else accepted + main.accepted
     _add_numerics(numerics, main)
-    mean = np.concatenate(parts_mean)
-    std = np.concatenate(parts_std)
-    fmean = np.concatenate(parts_fmean) if smooth else None
-    fstd = np.concatenate(parts_fstd) if smooth else None
-    info = {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
+    return {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
             "n_burn": start, "numerics": numerics}
-    return mean, std, fmean, fstd, info
 
 
 def _with_empty_last(z: np.ndarray, n: int) -> np.ndarray:

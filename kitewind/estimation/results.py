@@ -16,7 +16,11 @@ import numpy as np
 import pandas as pd
 
 from ..data_formats.results import jsonable as _jsonable  # noqa: F401 - re-exported
-from ..data_formats.results import read_results, write_results  # noqa: F401 - re-exported
+from ..data_formats.results import (  # noqa: F401 - read_results, write_results re-exported
+    read_results,
+    write_results,
+    write_results_chunked,
+)
 from ..model import spec
 
 #: Core state layout q = (x, v, a, w, c_L, c_D, c_u) (paper, section 2), from the spec.
@@ -129,10 +133,12 @@ class EstimateResult:
                              x_axis_azimuth=self.x_axis_azimuth, names=self.state_names,
                              profile=self.profile)
 
-    def write(self, path: str | Path) -> list[Path]:
+    def write(self, path: str | Path, *, rows_per_block: int = 250_000) -> list[Path]:
         """Write the table (``.parquet`` or ``.csv``) and a JSON summary beside it.
 
-        Returns the written paths. The JSON summary is ``<path without suffix>.json``.
+        Returns the written paths. The JSON summary is ``<path without suffix>.json``. The
+        table is built and written ``rows_per_block`` rows at a time (a Parquet row group
+        each), so a day-long log's table is never whole in memory.
 
         Raises
         ------
@@ -141,7 +147,21 @@ class EstimateResult:
         EstimationError
             If the table holds impossible numbers (wind above 80 m/s); nothing is written.
         """
-        return write_results(self.to_frame(), self.summary, path, units=RESULT_STATE_UNITS)
+        n = len(self.time)
+        step = max(int(rows_per_block), 1)
+        if n <= step:
+            return write_results(self.to_frame(), self.summary, path,
+                                 units=RESULT_STATE_UNITS)
+        return write_results_chunked((self._block(k, min(k + step, n))
+                                      for k in range(0, n, step)),
+                                     self.summary, path, units=RESULT_STATE_UNITS)
+
+    def _block(self, a: int, b: int) -> pd.DataFrame:
+        """Rows ``a ≤ k < b`` of :meth:`to_frame` (every column is computed row by row)."""
+        return results_frame(self.time[a:b], self.mean[a:b], self.std[a:b],
+                             nis=self.nis[a:b], converged=self.converged[a:b],
+                             x_axis_azimuth=self.x_axis_azimuth, names=self.state_names,
+                             profile=self.profile)
 
 
 def wind_std(mean: np.ndarray, std: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

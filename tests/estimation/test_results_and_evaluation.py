@@ -120,6 +120,37 @@ def test_results_round_trip(tmp_path, suffix):
     assert expected <= set(frame.columns)
 
 
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_results_written_in_blocks_are_the_same_table(tmp_path, suffix):
+    import pyarrow.parquet as pq
+
+    res, _ = _synthetic(n=1000)
+    rng = np.random.default_rng(3)
+    res.mean[:, 9:11] += rng.normal(0.0, 0.5, (1000, 2))  # rows that differ
+    res.converged[::7] = False
+    whole = res.write(tmp_path / f"whole{suffix}")[0]
+    blocks = res.write(tmp_path / f"blocks{suffix}", rows_per_block=300)[0]
+    a, summary_a = read_results(whole)
+    b, summary_b = read_results(blocks)
+    pd.testing.assert_frame_equal(a, b)
+    assert summary_a == summary_b
+    if suffix == ".parquet":
+        assert pq.ParquetFile(blocks).num_row_groups == 4  # 300 + 300 + 300 + 100
+        assert pq.read_schema(blocks).equals(pq.read_schema(whole), check_metadata=True)
+    else:
+        assert blocks.read_bytes() == whole.read_bytes()
+
+
+def test_results_blocks_write_nothing_when_a_late_block_is_impossible(tmp_path):
+    from kitewind.exceptions import EstimationError
+
+    res, _ = _synthetic(n=1000)
+    res.mean[950, 9] = 500.0  # a 500 m/s wind in the last block
+    with pytest.raises(EstimationError, match="wind_speed"):
+        res.write(tmp_path / "r.parquet", rows_per_block=300)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_thresholds_defaults():
     th = Thresholds()
     assert (th.wind_speed, th.wind_direction) == (0.5, 5.0)
