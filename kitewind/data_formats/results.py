@@ -195,6 +195,11 @@ def _kind_of(path: Path) -> str:
                       " suffix")
 
 
+# No dictionary pages: a table of floats has few repeated values, and each row group's
+# dictionary then only adds to the file (a 1-hour results file: 75 MB with, 58 MB without).
+_USE_DICTIONARY = False
+
+
 def _arrow_table(frame: pd.DataFrame, *, units: dict[str, str], what: str) -> Any:
     """The frame as an Arrow table with the columns' units and the layout header."""
     import pyarrow as pa
@@ -211,7 +216,8 @@ def _write_table(frame: pd.DataFrame, path: Path, *, kind: str, units: dict[str,
     if kind == "parquet":
         import pyarrow.parquet as pq
 
-        pq.write_table(_arrow_table(frame, units=units, what=what), path)
+        pq.write_table(_arrow_table(frame, units=units, what=what), path,
+                       use_dictionary=_USE_DICTIONARY)
         return
     header = {"version": RESULTS_VERSION, "kind": what, "units": units}
     with open(path, "w", encoding="utf-8", newline="") as handle:
@@ -263,7 +269,8 @@ def write_results_chunked(frames: Iterable[pd.DataFrame], summary: Mapping[str, 
 
                     table = _arrow_table(frame, units=column_units, what="results")
                     if writer is None:
-                        writer = pq.ParquetWriter(tmp_table, table.schema)
+                        writer = pq.ParquetWriter(tmp_table, table.schema,
+                                                  use_dictionary=_USE_DICTIONARY)
                     writer.write_table(table.cast(writer.schema))
                 else:
                     if k == 0:
