@@ -78,6 +78,11 @@ class EstimatorOptions:
     low_memory_steps : int
         Logs with more steps on the filter clock than this store measurements and results
         in float32 (half the memory; the filter and smoother compute in float64). [-]
+    smoother_cache_mb : float
+        Memory the smoother may use to keep the forward pass's per-step factors instead of
+        recomputing them (:func:`~kitewind.estimation.smoother.run_smoother`,
+        ``cache_bytes``): a log whose factors fit costs one filter pass less, with the same
+        numbers. Not used for logs over ``low_memory_steps``, which keep the memory. [MiB]
     tuning : Tuning, dict, str or Path, optional
         Process and sensor noise (:mod:`kitewind.estimation.tuning`): a :class:`Tuning`, a
         mapping of its keys over the system's default tuning, or a YAML/JSON file. Default:
@@ -182,6 +187,7 @@ class EstimatorOptions:
     steering_offset: bool = True
     gravity_roll: float | bool | None = None
     low_memory_steps: int = 1_000_000
+    smoother_cache_mb: float = 512.0
     tuning: Tuning | dict | str | Path | None = None
 
 
@@ -516,11 +522,13 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
 
     if smooth:
         keep = fmean is not None
+        cache = (int(max(opts.smoother_cache_mb, 0.0) * 2**20) if dtype == np.float64
+                 else 0)  # a long log keeps the memory instead
         main = run_smoother(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
                             gate_probability=opts.gate_probability, gate_mode=opts.gate_mode,
                             progress=progress, sink=into(mean, std),
                             filter_sink=into(fmean, fstd) if keep else None,
-                            return_filter=keep, **rest)
+                            return_filter=keep, cache_bytes=cache, **rest)
     else:
         main = run_filter(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
                           gate_probability=opts.gate_probability, gate_mode=opts.gate_mode,

@@ -25,6 +25,11 @@ checkpoint over its segment, keeping that segment's filtered factors and propaga
 points, and smooths the segment backwards. Work is one extra forward pass; memory is
 ``O(N / K + K)`` factors plus the outputs, which can be streamed to a ``sink``.
 
+With ``cache_bytes`` the forward pass also keeps the factors of the last steps of the log, as
+many as fit (``8 (n² + (2n + 1) n + 2n)`` bytes per step plus the filtered rows), and the
+backward pass uses them instead of recomputing those segments: a log that fits whole costs
+one filter pass less. The numbers are the same bits either way.
+
 References
 ----------
 S. Särkkä, "Unscented Rauch-Tung-Striebel smoother", IEEE Trans. Automatic Control 53(3),
@@ -94,7 +99,7 @@ def run_smoother(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any,
                  fx_next_input: bool = False, fx_into: Any = None,
                  hx_into: Any = None, return_filter: bool = True,
                  gate_mode: str = "reject", noise_from: Any = None,
-                 offset_from: Any = None) -> SmootherResult:
+                 offset_from: Any = None, cache_bytes: int = 0) -> SmootherResult:
     """Run the square-root UKF forward and the unscented RTS smoother backward.
 
     Parameters
@@ -126,6 +131,10 @@ x_min, x_max, fx_next_input, fx_into, hx_into, gate_mode, noise_from, offset_fro
         With ``False`` the filtered arrays are neither kept nor streamed (``x_filter`` and
         ``std_filter`` are ``None``): half the output memory when only the smoothed arrays
         are wanted in memory.
+    cache_bytes : int, optional
+        Memory for keeping the forward pass's per-step factors of the log's last steps, so
+        that the backward pass does not recompute them (module notes). 0 (default):
+        recompute every segment. Results do not depend on it (bit-identical).
 
     Returns
     -------
@@ -154,7 +163,18 @@ x_min, x_max, fx_next_input, fx_into, hx_into, gate_mode, noise_from, offset_fro
     models = prob.models()
     w = prob.weights
 
-    # Forward pass: NIS, counts and checkpoints only.
+    # The last steps whose factors fit in cache_bytes are kept by the forward pass; the
+    # cached part starts on a segment boundary c0.
+    per_step = 8 * (n * n + (2 * n + 1) * n + 2 * n) + 2 * np.dtype(dtype).itemsize * n
+    fit = max(int(cache_bytes), 0) // per_step
+    c0 = min(-(-max(N - fit, 0) // K) * K, N)
+    n_cache = N - c0
+    cache = _empty_seg(n) if n_cache == 0 else (
+        np.empty((n_cache, n)), np.empty((n_cache, n, n)), np.empty((n_cache, 2 * n + 1, n)),
+        np.empty((n_cache, n)))
+    cache_f = (np.empty((n_cache, n), dtype=dtype), np.empty((n_cache, n), dtype=dtype))
+
+    # Forward pass: NIS, counts and checkpoints (and the factors of the cached part).
     x = prob.x0.copy()
     S = prob.S0.copy()
     nis = np.zeros(N)
@@ -169,8 +189,17 @@ x_min, x_max, fx_next_input, fx_into, hx_into, gate_mode, noise_from, offset_fro
     total = 2 * N
     for k0 in range(0, N, chunk):
         k1 = min(k0 + chunk, N)
-        call_filter_chunk(*models, x, S, *head, k0, k1, N, 0, none_out, none_out, nis, dof,
-                          rej, acc, stats, K, ck_x, ck_S, *no_seg)
+        for a, b in ((k0, min(k1, c0)), (max(k0, c0), k1)):
+            if a >= b:
+                continue
+            if a < c0:
+                call_filter_chunk(*models, x, S, *head, a, b, N, 0, none_out, none_out, nis,
+                                  dof, rej, acc, stats, K, ck_x, ck_S, *no_seg)
+            else:
+                rows = slice(a - c0, b - c0)
+                call_filter_chunk(*models, x, S, *head, a, b, N, a, cache_f[0][rows],
+                                  cache_f[1][rows], nis, dof, rej, acc, stats, K, ck_x, ck_S,
+                                  *(c[rows] for c in cache))
         if progress is not None:
             progress(k1, total)
 
@@ -202,23 +231,30 @@ x_min, x_max, fx_next_input, fx_into, hx_into, gate_mode, noise_from, offset_fro
         a = s * K
         b = min(a + K, N)
         L = b - a
-        x = ck_x[s].copy()
-        S = ck_S[s].copy()
-        call_filter_chunk(*models, x, S, *head, a, b, N, a, blk_xf, blk_sf, nis_scratch,
-                          dof, dummy_rej, dummy_acc, dummy_stats, 0, *no_ck, seg_xf, seg_Sf, seg_Xp,
-                          seg_xpr)
-        call_smooth_segment(a, b, N, prob.Qs, w.gamma, w.wm, w.c, seg_xf, seg_Sf, seg_Xp,
-                            seg_xpr, xs, Ss, blk_xs, blk_ss, stats)
+        if a >= c0:  # kept by the forward pass
+            rows = slice(a - c0, b - c0)
+            seg = tuple(c[rows] for c in cache)
+            fx_rows, fs_rows = cache_f[0][rows], cache_f[1][rows]
+        else:
+            x = ck_x[s].copy()
+            S = ck_S[s].copy()
+            call_filter_chunk(*models, x, S, *head, a, b, N, a, blk_xf, blk_sf, nis_scratch,
+                              dof, dummy_rej, dummy_acc, dummy_stats, 0, *no_ck, seg_xf, seg_Sf,
+                              seg_Xp, seg_xpr)
+            seg = (seg_xf, seg_Sf, seg_Xp, seg_xpr)
+            fx_rows, fs_rows = blk_xf[:L], blk_sf[:L]
+        call_smooth_segment(a, b, N, prob.Qs, w.gamma, w.wm, w.c, *seg, xs, Ss, blk_xs,
+                            blk_ss, stats)
         if sink is None:
             xs_all[a:b] = blk_xs[:L]
             ss_all[a:b] = blk_ss[:L]
         else:
             sink(a, b, blk_xs[:L], blk_ss[:L])
         if filter_sink is not None and return_filter:
-            filter_sink(a, b, blk_xf[:L], blk_sf[:L])
+            filter_sink(a, b, fx_rows, fs_rows)
         elif keep_filter:
-            xf_all[a:b] = blk_xf[:L]
-            sf_all[a:b] = blk_sf[:L]
+            xf_all[a:b] = fx_rows
+            sf_all[a:b] = fs_rows
         done = N + (N - a)
         if progress is not None and (done - last_report >= chunk or a == 0):
             progress(done, total)

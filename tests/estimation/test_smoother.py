@@ -201,6 +201,43 @@ def test_checkpointed_equals_all_in_memory_exactly(K):
         np.testing.assert_array_equal(getattr(seg, name), getattr(full, name), err_msg=name)
 
 
+@pytest.mark.parametrize("steps_cached", [0, 1, 90, 131, 250, 10_000])
+@pytest.mark.parametrize("K", [1, 40])
+def test_cached_factors_give_the_same_bits(steps_cached, K, monkeypatch):
+    # the forward pass keeps the factors of the last steps that fit in cache_bytes; the
+    # backward pass then skips their recomputation: nothing may change
+    from kitewind.estimation import smoother
+
+    pr = pend_problem(N=250)
+    ref = run_smoother(sm_pend_fx, sm_pend_hx, **kwargs(pr), checkpoint_every=K)
+    n = 3
+    per_step = 8 * (n * n + (2 * n + 1) * n + 2 * n) + 2 * 8 * n
+    filtered = []
+    real = smoother.call_filter_chunk
+
+    def counting(*args):
+        filtered.append(args[23] - args[22])  # k1 - k0 (after 4 models, x, S, 16 head items)
+        return real(*args)
+
+    monkeypatch.setattr(smoother, "call_filter_chunk", counting)
+    got_f, calls = {}, []
+    res = run_smoother(sm_pend_fx, sm_pend_hx, **kwargs(pr), checkpoint_every=K, chunk=64,
+                       cache_bytes=steps_cached * per_step,
+                       progress=lambda d, t: calls.append(d))
+    # steps filtered: the forward pass, plus the segments before the cached part again
+    cached = 250 - min(-(-max(250 - steps_cached, 0) // K) * K, 250)
+    assert sum(filtered) == 250 + (250 - cached)
+    for name in ("x", "std", "x_filter", "std_filter", "nis", "dof", "rejected", "accepted"):
+        np.testing.assert_array_equal(getattr(res, name), getattr(ref, name), err_msg=name)
+    assert res.smoother_fallbacks == ref.smoother_fallbacks == 0
+    assert calls[-1] == 500 and calls == sorted(calls)
+    streamed = run_smoother(sm_pend_fx, sm_pend_hx, **kwargs(pr), checkpoint_every=K,
+                            cache_bytes=steps_cached * per_step, sink=lambda *a: None,
+                            filter_sink=lambda a, b, x, s: got_f.__setitem__(a, x.copy()))
+    assert streamed.x is None
+    np.testing.assert_array_equal(np.vstack([got_f[a] for a in sorted(got_f)]), ref.x_filter)
+
+
 def test_filter_part_equals_run_filter_exactly():
     pr = pend_problem(N=200)
     kw = kwargs(pr)
