@@ -88,23 +88,58 @@ def _cache_folder() -> str:
         return os.path.join(os.path.dirname(_kernels.__file__), "__pycache__")
 
 
+def _source_stamp() -> Any:
+    """numba's freshness stamp of the kernels' source (a content hash in numba >= 0.59)."""
+    try:
+        return _kernels.tria_split._cache._impl.locator.get_source_stamp()
+    except AttributeError:  # pragma: no cover - a numba without these private attributes
+        return None
+
+
+def _index_fresh(index: str, stamp: Any) -> bool | None:
+    """Whether a numba cache index was written for this numba and this source stamp.
+
+    ``None`` when the file is not an index numba 0.5x-0.6x would read (then the caller
+    falls back to comparing modification times).
+    """
+    import pickle
+
+    try:
+        with open(index, "rb") as handle:
+            version = pickle.load(handle)
+            saved, _overloads = pickle.loads(handle.read())
+    except Exception:  # noqa: BLE001 - any unreadable index: say "unknown"
+        return None
+    return version == nb.__version__ and saved == stamp
+
+
 def kernels_cached() -> bool:
     """Whether numba's disk cache already holds the filter kernels.
 
     ``False`` on the first run after an install or an update (the kernels then compile, for
     15-30 s); the CLI says so instead of going silent. The check looks for the filter and
-    smoother kernels' cache index, newer than their source, in the folder numba itself
-    caches this module in: next to the module, under ``NUMBA_CACHE_DIR`` when that is set,
-    or in the user's cache folder when the package folder is read-only.
+    smoother kernels' cache index in the folder numba itself caches this module in (next to
+    the module, under ``NUMBA_CACHE_DIR`` when that is set, or in the user's cache folder
+    when the package folder is read-only), and asks whether numba would use it: written by
+    this numba for the source as it is now (numba stamps the source's content, so a file
+    touched but not changed keeps its cache). An index it cannot read counts when it is
+    newer than the source.
     """
     import glob
     import os
 
     folder = _cache_folder()
-    stamp = os.path.getmtime(_kernels.__file__)
+    stamp = _source_stamp()
+    mtime = os.path.getmtime(_kernels.__file__)
     for kernel in ("filter_chunk", "smooth_segment"):
         indexes = glob.glob(os.path.join(folder, "**", f"_kernels.{kernel}-*.nbi"),
                             recursive=True)
-        if not any(os.path.getmtime(index) >= stamp for index in indexes):
+        fresh = False
+        for index in indexes:
+            known = _index_fresh(index, stamp) if stamp is not None else None
+            if known or (known is None and os.path.getmtime(index) >= mtime):
+                fresh = True
+                break
+        if not fresh:
             return False
     return True

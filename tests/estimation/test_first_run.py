@@ -28,6 +28,46 @@ def test_kernels_cached_is_false_without_a_cache(tmp_path, monkeypatch):
     assert _compile.kernels_cached() is True
 
 
+def _index(path, version, stamp):
+    import pickle
+
+    with open(path, "wb") as handle:
+        pickle.dump(version, handle)
+        handle.write(pickle.dumps((stamp, {})))
+
+
+def test_an_index_counts_when_numba_would_use_it(tmp_path, monkeypatch):
+    # numba stamps the source's content: a source touched but not changed keeps its cache,
+    # and the check must not then say "compiling" (it compared modification times)
+    import os
+
+    stamp = _compile._source_stamp()
+    assert stamp is not None
+    good, old, other = tmp_path / "good.nbi", tmp_path / "old.nbi", tmp_path / "other.nbi"
+    _index(good, _compile.nb.__version__, stamp)
+    _index(old, "0.1.0", stamp)
+    _index(other, _compile.nb.__version__, b"another source")
+    assert _compile._index_fresh(str(good), stamp) is True
+    assert _compile._index_fresh(str(old), stamp) is False
+    assert _compile._index_fresh(str(other), stamp) is False
+    (tmp_path / "junk.nbi").write_bytes(b"not a pickle")
+    assert _compile._index_fresh(str(tmp_path / "junk.nbi"), stamp) is None
+
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    for kernel in ("filter_chunk", "smooth_segment"):
+        _index(cache / f"_kernels.{kernel}-1.py311.nbi", _compile.nb.__version__, stamp)
+    monkeypatch.setattr(_compile, "_cache_folder", lambda: str(cache))
+    real_getmtime = os.path.getmtime
+    newer = real_getmtime(cache / "_kernels.filter_chunk-1.py311.nbi") + 100
+
+    def getmtime(path):
+        return newer if path == _compile._kernels.__file__ else real_getmtime(path)
+
+    monkeypatch.setattr(os.path, "getmtime", getmtime)
+    assert _compile.kernels_cached() is True  # the source looks newer, but is the same
+
+
 def test_kernels_cached_looks_where_numba_caches(tmp_path):
     # with NUMBA_CACHE_DIR set numba caches only there, so kernels compiled next to the
     # module do not count (the check once looked there too, and stayed silent)
