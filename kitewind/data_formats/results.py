@@ -257,12 +257,13 @@ def write_results_chunked(frames: Iterable[pd.DataFrame], summary: Mapping[str, 
     text = json.dumps(jsonable(dict(summary)), indent=2, allow_nan=False) + "\n"
     summary_path = _summary_path(path)
     with atomic_path(path) as tmp_table, atomic_path(summary_path) as tmp_summary:
-        writer = None
+        writer = None  # the Parquet writer, opened with the first block's schema
         column_units: dict[str, str] = {}
+        blocks = 0
         try:
-            for k, frame in enumerate(frames):
+            for frame in frames:
                 check_physical(frame, source=str(path))
-                if k == 0:
+                if blocks == 0:
                     column_units = units_for(list(frame.columns), units)
                 if kind == "parquet":
                     import pyarrow.parquet as pq
@@ -272,17 +273,16 @@ def write_results_chunked(frames: Iterable[pd.DataFrame], summary: Mapping[str, 
                         writer = pq.ParquetWriter(tmp_table, table.schema,
                                                   use_dictionary=_USE_DICTIONARY)
                     writer.write_table(table.cast(writer.schema))
+                elif blocks == 0:
+                    _write_table(frame, tmp_table, kind=kind, units=column_units,
+                                 what="results")
                 else:
-                    if k == 0:
-                        _write_table(frame, tmp_table, kind=kind, units=column_units,
-                                     what="results")
-                    else:
-                        _append_csv(frame, tmp_table)
-                    writer = True
+                    _append_csv(frame, tmp_table)
+                blocks += 1
         finally:
-            if writer is not None and writer is not True:
+            if writer is not None:
                 writer.close()
-        if writer is None:
+        if blocks == 0:
             raise FormatError(f"{path}: no rows to write")
         tmp_summary.write_text(text, encoding="utf-8")
     return [path, summary_path]

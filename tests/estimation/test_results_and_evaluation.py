@@ -151,6 +151,15 @@ def test_results_blocks_write_nothing_when_a_late_block_is_impossible(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_results_blocks_refuse_an_empty_table(tmp_path):
+    from kitewind.data_formats.results import write_results_chunked
+    from kitewind.exceptions import FormatError
+
+    with pytest.raises(FormatError, match="no rows"):
+        write_results_chunked(iter(()), {"setup": "ground"}, tmp_path / "r.parquet")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_thresholds_defaults():
     th = Thresholds()
     assert (th.wind_speed, th.wind_direction) == (0.5, 5.0)
