@@ -265,14 +265,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     passes = 1 + (max(int(opts.line_passes), 1) if angle_model == "line-passes" else 0)
     dtype = np.float32 if n_total > opts.low_memory_steps else np.float64
     n = layout.n
-    # the passes write their rows straight into the result's arrays (views of the flying
-    # part): no second copy of a long log's states
-    mean = np.full((n_total, n), np.nan, dtype=dtype)
-    std = np.full((n_total, n), np.nan, dtype=dtype)
-    fmean = fstd = None
-    if opts.smooth:
-        fmean = np.full((n_total, n), np.nan, dtype=dtype)
-        fstd = np.full((n_total, n), np.nan, dtype=dtype)
+    mean = std = fmean = fstd = None
     turn = None
     pass_info = []
     for k_pass in range(passes):
@@ -304,6 +297,15 @@ def estimate(log: FlightLog, *, system: System | None = None,
         if last and dtype != problem.z.dtype:
             # the filter reads float32 measurements as they are: drop the float64 copy
             problem = replace(problem, z=problem.z.astype(dtype))
+        if mean is None:
+            # the passes write their rows straight into the result's arrays (views of the
+            # flying part): no second copy of a long log's states. Allocated only now, after
+            # the start-up and the float64 measurements are gone (a lower peak).
+            mean = np.full((n_total, n), np.nan, dtype=dtype)
+            std = np.full((n_total, n), np.nan, dtype=dtype)
+            if opts.smooth:
+                fmean = np.full((n_total, n), np.nan, dtype=dtype)
+                fstd = np.full((n_total, n), np.nan, dtype=dtype)
         out = _run(x0, S0, problem, opts=run_opts,
                    n_burn=min(int(opts.burn_in_seconds / dt), problem.n_steps - 1),
                    progress=progress if last else None,
