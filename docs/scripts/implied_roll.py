@@ -31,21 +31,22 @@ from kitewind.data_formats import read_log
 from kitewind.model import pointmass as pm
 
 
-def implied(log_path: str, truth_path: str, *, every: int, gravity_roll: float) -> pd.DataFrame:
-    log = read_log(log_path)
-    full = pd.read_parquet(truth_path).set_index("time")
-    dt = (full.index[1] - full.index[0]).total_seconds()
-    lddot = pd.Series(np.gradient(full["tether_reelout_speed"].to_numpy(), dt),
-                      index=full.index).rolling(21, center=True, min_periods=1).mean()
-    truth = full.iloc[::every]
-    truth = truth[truth["phase"] == "reel-out"]
-    p = pm.pack_parameters(log.system, force_model="ground", all_lines=True,
-                           gravity_roll=gravity_roll)
-    steer = log["steering"]["steering_input"].reindex(truth.index, method="nearest")
-    force = log["tether"]["tether_force"].reindex(truth.index, method="nearest")
-    theta = np.array([0.8, 0.15, 0.3])
-    rows = []
-    for t, r in truth.iterrows():
+def true_reelout_states(log, truth: pd.DataFrame, *, every: int):  # noqa: ANN001, ANN201
+    """The model's view of the truth at every ``every``-th reel-out row.
+
+    ``truth`` is the simulator's table indexed by time. Yields ``(time, row, q, u, force)``:
+    the state with the true position, velocity, acceleration and wind (coefficients 0), the
+    model input (logged steering, true length, reel-out speed and its smoothed derivative)
+    and the logged ground force. [SI]
+    """
+    dt = (truth.index[1] - truth.index[0]).total_seconds()
+    lddot = pd.Series(np.gradient(truth["tether_reelout_speed"].to_numpy(), dt),
+                      index=truth.index).rolling(21, center=True, min_periods=1).mean()
+    rows = truth.iloc[::every]
+    rows = rows[rows["phase"] == "reel-out"]
+    steer = log["steering"]["steering_input"].reindex(rows.index, method="nearest")
+    force = log["tether"]["tether_force"].reindex(rows.index, method="nearest")
+    for t, r in rows.iterrows():
         q = np.zeros(pm.NX)
         q[pm.IX] = [r.position_x, r.position_y, r.position_z]
         q[pm.IV] = [r.velocity_x, r.velocity_y, r.velocity_z]
@@ -54,19 +55,34 @@ def implied(log_path: str, truth_path: str, *, every: int, gravity_roll: float) 
         u = pm.input_vector(steering=float(steer.loc[t]), length=float(r.tether_length),
                             reelout_speed=float(r.tether_reelout_speed))
         u[pm.U_REELOUT_ACCELERATION] = lddot.loc[t]
-        target = q[pm.IA].copy()
+        yield t, r, q, u, float(force.loc[t])
 
-        def residual(th, q=q, u=u, target=target, t=t):
+
+def model_misses(q: np.ndarray, u: np.ndarray, p: np.ndarray, force: float) -> np.ndarray:
+    """The model's acceleration minus the state's [m/s^2], and its ground force minus the
+    logged one over 50 N (the least-squares weighting of both scripts)."""
+    a, _ = pm.model_acceleration(q, u, p)
+    return np.r_[a - q[pm.IA], (pm.hx(q, u, p)[pm.Z_FORCE] - force) / 50.0]
+
+
+def implied(log_path: str, truth_path: str, *, every: int, gravity_roll: float) -> pd.DataFrame:
+    log = read_log(log_path)
+    truth = pd.read_parquet(truth_path).set_index("time")
+    p = pm.pack_parameters(log.system, force_model="ground", all_lines=True,
+                           gravity_roll=gravity_roll)
+    theta = np.array([0.8, 0.15, 0.3])
+    rows = []
+    for t, _r, q, u, force in true_reelout_states(log, truth, every=every):
+
+        def residual(th, q=q, u=u, force=force):
             qq = q.copy()
             qq[pm.ICL], qq[pm.ICD], qq[pm.ICU] = th
-            a, _ = pm.model_acceleration(qq, u, p)
-            z = pm.hx(qq, u, p)
-            return np.r_[a - target, (z[pm.Z_FORCE] - force.loc[t]) / 50.0]
+            return model_misses(qq, u, p, force)
 
         sol = least_squares(residual, theta, bounds=([0.05, 0.005, -2.0], [3.0, 1.5, 2.0]))
         theta = sol.x
         rows.append({"time": t, "c_L": sol.x[0], "c_D": sol.x[1], "c_u": sol.x[2],
-                     "steering": float(steer.loc[t]), "x": q[pm.IX], "v": q[pm.IV],
+                     "steering": u[pm.U_STEERING], "x": q[pm.IX], "v": q[pm.IV],
                      "w": q[pm.IW]})
     return pd.DataFrame(rows).set_index("time")
 

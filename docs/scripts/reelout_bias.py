@@ -29,6 +29,7 @@ import warnings
 
 import numpy as np
 import pandas as pd
+from implied_roll import model_misses, true_reelout_states  # docs/scripts, beside this file
 from scipy.optimize import least_squares
 
 from kitewind.data_formats import read_log
@@ -49,35 +50,19 @@ def reelout_fraction(phase: np.ndarray) -> np.ndarray:
     return frac
 
 
-def fixed_coefficient_misses(log, truth: pd.DataFrame, c_l: float, c_d: float, *,
+def fixed_coefficient_misses(log, truth: pd.DataFrame, c_l: float, c_d: float, *,  # noqa: ANN001
                              every: int = 20) -> pd.DataFrame:
     """Per reel-out sample: the model's misses at the true state with c_L, c_D fixed."""
-    dt = (truth.index[1] - truth.index[0]).total_seconds()
-    lddot = pd.Series(np.gradient(truth["tether_reelout_speed"].to_numpy(), dt),
-                      index=truth.index).rolling(21, center=True, min_periods=1).mean()
-    rows = truth.iloc[::every]
-    rows = rows[rows["phase"] == "reel-out"]
     p = pm.pack_parameters(log.system, force_model="ground", all_lines=True, gravity_roll=0.88)
-    steer = log["steering"]["steering_input"].reindex(rows.index, method="nearest")
-    force = log["tether"]["tether_force"].reindex(rows.index, method="nearest")
     out = []
     c_u = np.array([0.3])
-    for t, r in rows.iterrows():
-        q = np.zeros(pm.NX)
-        q[pm.IX] = [r.position_x, r.position_y, r.position_z]
-        q[pm.IV] = [r.velocity_x, r.velocity_y, r.velocity_z]
-        q[pm.IA] = [r.acceleration_x, r.acceleration_y, r.acceleration_z]
-        q[pm.IW] = [r.wind_x, r.wind_y]
+    for _t, r, q, u, force in true_reelout_states(log, truth, every=every):
         q[pm.ICL], q[pm.ICD] = c_l, c_d
-        u = pm.input_vector(steering=float(steer.loc[t]), length=float(r.tether_length),
-                            reelout_speed=float(r.tether_reelout_speed))
-        u[pm.U_REELOUT_ACCELERATION] = lddot.loc[t]
 
-        def miss(th, q=q, u=u, t=t):
+        def miss(th, q=q, u=u, force=force):
             qq = q.copy()
             qq[pm.ICU] = th[0]
-            a, _ = pm.model_acceleration(qq, u, p)
-            return np.r_[a - q[pm.IA], (pm.hx(qq, u, p)[pm.Z_FORCE] - force.loc[t]) / 50.0]
+            return model_misses(qq, u, p, force)
 
         c_u = least_squares(miss, c_u, bounds=([-2.0], [2.0])).x
         m = miss(c_u)
