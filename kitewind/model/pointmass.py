@@ -313,6 +313,8 @@ _GL_W = np.array([0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
                   0.4786286704993665, 0.2369268850561891])
 _QUAD_S = 0.5 * (_GL_X + 1.0)
 _QUAD_W = 0.5 * _GL_W
+# the line-shear table P_POW0.. holds one factor per quadrature node
+assert _QUAD_S.shape[0] == NP - P_POW0
 
 _EPS = 1e-9
 
