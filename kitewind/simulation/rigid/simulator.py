@@ -16,6 +16,9 @@ from .controller import ControllerConfig, PumpingController
 from .dynamics import (
     D_ACC,
     D_ALPHA,
+    D_BETA,
+    D_CD,
+    D_CL,
     D_SIZE,
     D_T0,
     D_TAU,
@@ -366,7 +369,9 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         Raw table (:mod:`kitewind.simulation.truth`) with, in addition, ``depower_input``,
         ``wind_z``, ``ground_wind_speed``, ``ground_wind_direction``, per-line ground
         tensions ``tether_force_{main,left,right}``, ``kite_tether_force`` (sum at the
-        kite), ``angle_of_attack`` [rad] and ``mechanical_power`` [W] (sum over the drums
+        kite), ``angle_of_attack``, ``sideslip_angle`` [rad], ``lift_coefficient``,
+        ``drag_coefficient`` (the wing's, as flown: the table at that angle of attack,
+        sideslip and control input) [-] and ``mechanical_power`` [W] (sum over the drums
         of tension times reel-out speed).
 
         KCU topology (``config.topology == "kcu"``): ``position``, ``velocity``,
@@ -379,7 +384,8 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         the bridle's pitot is) [m/s], ``bridle_force_{front,left,right}`` [N],
         ``tether_elevation_ground``, ``tether_azimuth_ground`` (the main line's first
         element at the ground) [rad], ``steering_actual``, ``depower_actual`` (the lagged
-        actuators, in input units) [-], ``depower_input``, ``angle_of_attack`` and
+        actuators, in input units) [-], ``depower_input``, ``angle_of_attack``,
+        ``sideslip_angle``, ``lift_coefficient``, ``drag_coefficient`` and
         ``mechanical_power``.
 
     Raises
@@ -401,7 +407,7 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         return _fly_kcu(sim, wind, duration=duration, start=start, output_rate=output_rate,
                         anemometer_height=anemometer_height, progress=progress)
     steps = int(round(duration * output_rate))
-    rec = np.empty((steps + 1, 24))
+    rec = np.empty((steps + 1, 27))
     phases: list[str] = []
     d0 = drum_index(n, 0)
     every = max(1, steps // 100)
@@ -432,6 +438,9 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         rec[k, 21] = sim.diag[D_TK:D_TK + 3].sum()
         rec[k, 22] = sim.diag[D_ALPHA]
         rec[k, 23] = power
+        rec[k, 24] = sim.diag[D_BETA]
+        rec[k, 25] = sim.diag[D_CL]
+        rec[k, 26] = sim.diag[D_CD]
         phases.append(sim.controller.out.phase)
         if not np.all(np.isfinite(y)):
             failure = f"rigid simulation became non-finite at t = {sim.t:.2f} s"
@@ -458,6 +467,8 @@ def simulate_rigid(wind: WindField, *, duration: float, config: RigidKiteConfig 
         "tether_force_main": rec[:, 18], "tether_force_left": rec[:, 19],
         "tether_force_right": rec[:, 20], "kite_tether_force": rec[:, 21],
         "angle_of_attack": rec[:, 22], "mechanical_power": rec[:, 23],
+        "sideslip_angle": rec[:, 24], "lift_coefficient": rec[:, 25],
+        "drag_coefficient": rec[:, 26],
     })
     return _raw_or_raise(wind, times, rec, cols, anemometer_height, start, failure)
 
@@ -469,7 +480,7 @@ def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
     n = sim.n
     c = sim.ccfg
     steps = int(round(duration * output_rate))
-    rec = np.empty((steps + 1, 36))
+    rec = np.empty((steps + 1, 39))
     phases: list[str] = []
     d0 = kcu_drum_index(n)
     ok = kcu_index(n)
@@ -510,6 +521,9 @@ def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
         dl, dr = y[ai], y[ai + 1]
         rec[k, 34] = (dl - dr) / c.line_difference if c.line_difference else 0.0
         rec[k, 35] = 0.5 * (dl + dr) / c.depower_offset if c.depower_offset else 0.0
+        rec[k, 36] = diag[D_BETA]
+        rec[k, 37] = diag[D_CL]
+        rec[k, 38] = diag[D_CD]
         phases.append(sim.controller.out.phase)
         lowest = min(diag[D_T0], diag[D_TK], diag[D_BRIDLE], diag[D_BRIDLE + 1],
                      diag[D_BRIDLE + 2])
@@ -546,6 +560,8 @@ def _fly_kcu(sim: RigidSimulator, wind: WindField, *, duration: float,
         "bridle_force_right": rec[:, 29],
         "tether_elevation_ground": rec[:, 31], "tether_azimuth_ground": rec[:, 32],
         "steering_actual": rec[:, 34], "depower_actual": rec[:, 35],
+        "sideslip_angle": rec[:, 36], "lift_coefficient": rec[:, 37],
+        "drag_coefficient": rec[:, 38],
     })
     return _raw_or_raise(wind, times, rec, cols, anemometer_height, start, failure)
 
