@@ -105,8 +105,13 @@ def command(
 
     if not kernels_cached():
         typer.echo("compiling kernels, first run only (15-30 s)", err=True)
+    # hand the log over without keeping a reference here: estimate() lets go of its
+    # streams before the filter runs (a 10-hour, 100 Hz day: peak RSS 3.42 -> 2.93 GB,
+    # docs/performance.md)
+    logs = [flight]
+    del flight
     with progress_bar("estimating") as progress:
-        result = estimate(flight, system=sys_obj, setup=setup, smooth=smooth, rate=rate,
+        result = estimate(logs.pop(), system=sys_obj, setup=setup, smooth=smooth, rate=rate,
                           winch_mode=winch_mode, progress=progress, wind_profile=wind_profile,
                           reference_height=reference_height,
                           roughness_length=roughness_length, tuning=tuning,

@@ -224,6 +224,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     except TypeError as exc:
         raise ConfigurationError(str(exc)) from None
     system = system or log.system
+    site, source, log_format = log.site, log.source, log.format
     tuning = _resolve_tuning(opts.tuning, system)
     started = _time.perf_counter()
     timeline = build_timeline(log, rate=opts.rate)
@@ -281,19 +282,25 @@ def estimate(log: FlightLog, *, system: System | None = None,
         dt = problem.dt
         S0 = np.diag(layout.initial_std())
         if opts.initial_wind is not None:
-            wind0 = wind_vector_from(*opts.initial_wind, log.site.x_axis_azimuth)
+            wind0 = wind_vector_from(*opts.initial_wind, site.x_axis_azimuth)
             x0 = initial_state(problem.z, problem.u, wind=wind0, system=system, dt=dt,
                                layout=layout, p=problem.p)
             init_info = {"method": "given", "speed": opts.initial_wind[0],
                          "direction_deg": math.degrees(opts.initial_wind[1]) % 360.0}
         else:
             x0, init_info = initialise(problem, timeline, seg, system=system,
-                                       x_axis_azimuth=log.site.x_axis_azimuth,
-                                       anemometer_height=log.site.anemometer_height,
+                                       x_axis_azimuth=site.x_axis_azimuth,
+                                       anemometer_height=site.anemometer_height,
                                        init_seconds=opts.init_seconds, S0=S0,
                                        alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa)
         last = k_pass == passes - 1
         run_opts = opts if last else replace(opts, smooth=True)
+        if last:
+            # nothing reads the log's streams from here on: let go of them (and of the
+            # timeline's arrays, which share their memory), so that a caller that passed
+            # the log without keeping it (the CLI) gets that memory back for the run
+            timeline = replace(timeline, values={}, labels={})
+            del log
         if last and dtype != problem.z.dtype:
             # the filter reads float32 measurements as they are: drop the float64 copy
             problem = replace(problem, z=problem.z.astype(dtype))
@@ -369,14 +376,14 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "force_model": opts.force_model,
         "wind_profile": {k: v for k, v in profile.items() if k != "model_law"},
         "tuning": tuning.to_dict(),
-        "site": log.site.to_dict(),
-        "source": log.source,
-        "log_format": log.format,
+        "site": site.to_dict(),
+        "source": source,
+        "log_format": log_format,
         "options": {k: v for k, v in opts.__dict__.items()
                     if k not in ("initial_wind", "tuning")},
     }
     return EstimateResult(time=timeline.time, mean=mean, std=std, nis=nis, dof=dof,
-                          converged=converged, x_axis_azimuth=log.site.x_axis_azimuth,
+                          converged=converged, x_axis_azimuth=site.x_axis_azimuth,
                           summary=summary, filter_mean=fmean, filter_std=fstd,
                           filter_converged=fconverged, state_names=layout.names,
                           profile=_result_profile(profile))
