@@ -35,6 +35,16 @@ class EstimationError(KitewindError, RuntimeError):
     """The estimator cannot run on the given data (for example no flying part found)."""
 
 
+class SimulationDiverged(KitewindError, RuntimeError):
+    """A simulation left its physical envelope (the kite hit the ground, a line went slack,
+    the state became non-finite).
+
+    The rigid-body simulator sets ``raw`` to the raw table up to the failure (for diagnosis).
+    """
+
+    raw = None
+
+
 class KitewindWarning(UserWarning):
     """A recoverable data problem: the result is still computed, with the problem stated."""
 

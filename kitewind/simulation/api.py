@@ -145,7 +145,7 @@ def simulate(scenario: str | Path | Scenario = "steady", *, fidelity: str = "rig
     ConfigurationError
         On an unknown scenario, fidelity or option, or a ``start`` that is not a time.
     SimulationDiverged
-        If the rigid-body kite crashes or a line goes slack.
+        If the kite hits the ground (either fidelity) or a line goes slack (rigid).
     """
     from .sensors import KITEPOWER_RATES, sample_sensors
     from .truth import truth_table

@@ -68,7 +68,7 @@ import pandas as pd
 
 from ..data_formats.flightlog import FlightLog, Site
 from ..data_formats.systems import System
-from ..exceptions import ConfigurationError
+from ..exceptions import ConfigurationError, SimulationDiverged
 from ..model.pointmass import (
     NU,
     NX,
@@ -600,8 +600,9 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
     ------
     ConfigurationError
         On inconsistent options (frame azimuths differ, bad rates, unknown integrator).
-    RuntimeError
-        If the kite hits the ground (the controller failed; the message says when).
+    SimulationDiverged
+        If the kite hits the ground (the controller failed; the message says when). A
+        ``RuntimeError``, as before.
     """
     if not math.isclose(wind.x_axis_azimuth, site.x_axis_azimuth, abs_tol=1e-12):
         raise ConfigurationError(
@@ -658,8 +659,8 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
         _, kdone = _run_chunk(s, 0, n_spin, substeps, dt_sim, t0, *args, every, use_fx,
                               dummy, 0)
         if kdone < n_spin:
-            raise RuntimeError(f"the kite hit the ground during the spin-up at "
-                               f"t = {t0 + kdone * dt_sim:.1f} s")
+            raise SimulationDiverged(f"the kite hit the ground during the spin-up at "
+                                     f"t = {t0 + kdone * dt_sim:.1f} s")
     chunk = max(1, round(60.0 / dt_sim))
     j = 0
     total = n_steps + 1
@@ -670,8 +671,9 @@ def simulate_pointmass(*, duration: float, wind: WindField, system: System, site
         j, kdone = _run_chunk(s, n_spin + k, n_spin + k1, substeps, dt_sim, t0, *args, every,
                               use_fx, out, j)
         if kdone < n_spin + k1:
-            raise RuntimeError(f"the kite hit the ground at t = {(kdone - n_spin) * dt_sim:.1f} s"
-                               f" (phase {PHASES[int(s[_S_PHASE])]})")
+            raise SimulationDiverged(
+                f"the kite hit the ground at t = {(kdone - n_spin) * dt_sim:.1f} s"
+                f" (phase {PHASES[int(s[_S_PHASE])]})")
         k = k1
         if progress is not None:
             progress(k, total)

@@ -67,7 +67,10 @@ def test_errors_are_one_line(tmp_path):
                  ["simulate", str(tmp_path / "x.mcap"), "--pitot-scale", "0"],
                  # 1 m/s cannot carry the kite: the crash is reported, not a traceback
                  ["simulate", str(tmp_path / "x.mcap"), "--wind-speed", "1", "--duration",
-                  "30"]):
+                  "30"],
+                 # nor is the point-mass simulator's (6 m/s is too little for this kite)
+                 ["simulate", str(tmp_path / "x.mcap"), "--fidelity", "point", "--system",
+                  "kitepower-v3", "--wind-speed", "6", "--duration", "30"]):
         result = runner.invoke(app, args)
         assert result.exit_code == 1, (args, result.output)
         assert result.stderr.count("\n") == 1 and "error:" in result.stderr, result.stderr

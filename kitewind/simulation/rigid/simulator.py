@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from ...exceptions import KitewindError
+from ...exceptions import SimulationDiverged
 from ..truth import make_raw_table
 from ..wind import WindField, velocity_kernel
 from .config import RigidKiteConfig
@@ -58,15 +58,6 @@ from .kcu import (
 )
 
 __all__ = ["RigidSimulator", "SimulationDiverged", "simulate_rigid"]
-
-
-class SimulationDiverged(KitewindError, RuntimeError):
-    """The rigid-body simulation left its physical envelope (crash, slack, NaN).
-
-    ``raw`` holds the raw table up to the failure (for diagnosis).
-    """
-
-    raw = None
 
 
 class RigidSimulator:
