@@ -23,11 +23,19 @@ def moving_sum(values: np.ndarray, window: int) -> np.ndarray:
     w = max(int(window), 1)
     if w > n:  # np.convolve "same" returns max(n, w) samples: keep n, as the callers do
         w = n
-    c = np.concatenate([[0.0], np.cumsum(v)])
-    i = np.arange(n)
-    hi = np.minimum(i + (w - 1) // 2 + 1, n)
-    lo = np.maximum(i - w // 2, 0)
-    return c[hi] - c[lo]
+    c = np.empty(n + 1)
+    c[0] = 0.0
+    np.cumsum(v, out=c[1:])
+    # out[i] = c[min(i + h, n)] - c[max(i - l, 0)], by slices: no index arrays (a 10-hour,
+    # 100 Hz day's four windows held about 0.3 GB of them)
+    h, lo = (w - 1) // 2 + 1, w // 2
+    k = max(n - h + 1, 0)  # the ticks whose window ends inside the series
+    out = np.empty(n)
+    out[:k] = c[h:h + k]
+    out[k:] = c[n]
+    out[lo:] -= c[:n - lo]
+    out[:lo] -= c[0]
+    return out
 
 
 def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
