@@ -26,8 +26,8 @@ def moving_sum(values: np.ndarray, window: int) -> np.ndarray:
     c = np.empty(n + 1)
     c[0] = 0.0
     np.cumsum(v, out=c[1:])
-    # out[i] = c[min(i + h, n)] - c[max(i - l, 0)], by slices: no index arrays (a 10-hour,
-    # 100 Hz day's four windows held about 0.3 GB of them)
+    # out[i] = c[min(i + h, n)] - c[max(i - lo, 0)], by slices: no index arrays (three int64
+    # arrays and two gathered copies per call, 0.14 GB on a 10-hour, 100 Hz day)
     h, lo = (w - 1) // 2 + 1, w // 2
     k = max(n - h + 1, 0)  # the ticks whose window ends inside the series
     out = np.empty(n)
