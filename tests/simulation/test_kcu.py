@@ -92,16 +92,8 @@ def test_flies_ten_minutes_pumping(flight):
         assert power[a:b].mean() > 0.0, (a, b)
 
 
-def test_records_the_coefficients_the_wing_flew(flight):
-    raw = flight
-    table = RigidKiteConfig.for_system(V3).aero
-    for _, r in raw.iloc[::499].iterrows():
-        c = table.coefficients(r.angle_of_attack, r.sideslip_angle, steering=r.steering_input,
-                               depower=r.depower_input)
-        assert c[0] == pytest.approx(r.lift_coefficient, abs=1e-12)
-        assert c[1] == pytest.approx(r.drag_coefficient, abs=1e-12)
-    ro = (raw["phase"] == "reel-out").to_numpy()
-    assert 0.0 < np.sqrt(np.mean(raw["sideslip_angle"].to_numpy()[ro] ** 2)) < math.radians(15.0)
+def test_records_the_coefficients_the_wing_flew(flight, assert_flown_coefficients):
+    assert_flown_coefficients(flight, RigidKiteConfig.for_system(V3).aero, every=499)
 
 
 def test_kcu_hangs_kcu_distance_below_the_wing(flight):

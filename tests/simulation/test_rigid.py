@@ -57,18 +57,9 @@ def test_flies_without_ground_contact_or_slack(flight):
     assert length.iloc[high[0]:].min() < 215.0
 
 
-def test_records_the_coefficients_the_wing_flew(flight):
-    """The raw table's lift and drag coefficients are the table's at the recorded angle of
-    attack, sideslip and control inputs (what docs/validation.md's mismatch study reads)."""
+def test_records_the_coefficients_the_wing_flew(flight, assert_flown_coefficients):
     _, raw = flight
-    table = default_aero_table()
-    for _, r in raw.iloc[::251].iterrows():
-        c = table.coefficients(r.angle_of_attack, r.sideslip_angle, steering=r.steering_input,
-                               depower=r.depower_input)
-        assert c[0] == pytest.approx(r.lift_coefficient, abs=1e-12)
-        assert c[1] == pytest.approx(r.drag_coefficient, abs=1e-12)
-    ro = (raw["phase"] == "reel-out").to_numpy()
-    assert 0.0 < np.sqrt(np.mean(raw["sideslip_angle"].to_numpy()[ro] ** 2)) < math.radians(15.0)
+    assert_flown_coefficients(raw, default_aero_table(), every=251)
 
 
 def test_mean_power_over_full_cycles_is_positive(flight):
