@@ -33,8 +33,7 @@ def moving_sum(values: np.ndarray, window: int) -> np.ndarray:
     out = np.empty(n)
     out[:k] = c[h:h + k]
     out[k:] = c[n]
-    out[lo:] -= c[:n - lo]
-    out[:lo] -= c[0]
+    out[lo:] -= c[:n - lo]  # the first lo ticks' windows start at c[0] = 0
     return out
 
 
