@@ -229,9 +229,15 @@ def initialise(problem: FilterProblem, timeline: Timeline, seg: slice, *, system
         ends.append(float(np.hypot(*res.x_final[spec.I_WIND])))
     # The NIS hardly separates the candidates (the filter pulls each towards the same wind
     # within the window), but where they end up does: start from the median end speed of
-    # the healthy runs (those within twice the best NIS).
+    # the healthy runs, those within a factor of two of the candidates' median NIS. A run
+    # far below it is no better fit: its covariance has collapsed onto a wrong wind (seen
+    # at 20 Hz on a point-mass log: NIS 0.17 against 1.05, the wind turned 45 degrees and
+    # its std 0.03 m/s), and measured against the best score it had been the only healthy
+    # run.
     scores_a = np.asarray(scores)
-    healthy = np.isfinite(scores_a) & (scores_a <= 2.0 * np.min(scores_a))
+    finite = np.isfinite(scores_a)
+    reference = float(np.median(scores_a[finite])) if finite.any() else np.inf
+    healthy = finite & (scores_a <= 2.0 * reference) & (scores_a >= 0.5 * reference)
     if not healthy.any():
         raise EstimationError("no start-up wind speed candidate gave a healthy filter run")
     best = float(np.median(np.asarray(ends)[healthy]))

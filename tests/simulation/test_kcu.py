@@ -323,9 +323,12 @@ def test_ek30_logs_unchanged():
         "airspeed": [14.485590696313222, 12.578263319706327, 15.349056097337312,
                      14.613962786973511],
     }
+    # 1e-6: a code change to the EK30 path moves these by far more; the last bits are not
+    # this test's subject and drift with the installed numerical libraries (numpy 2.4.6,
+    # scipy 1.17.1, numba 0.68.1 moved position_x at 10 s by 1.3e-9 relative)
     for column, values in expected.items():
         np.testing.assert_allclose(raw[column].to_numpy()[[0, 500, 1000, 1500]], values,
-                                   rtol=1e-9, err_msg=column)
+                                   rtol=1e-6, err_msg=column)
     tether = s.log["tether"]
     assert list(tether.columns) == ["tether_length", "tether_reelout_speed", "tether_force",
                                     "tether_elevation", "tether_azimuth", "tether_force_main"]
