@@ -69,6 +69,12 @@ def command(
         "--gravity-roll/--no-gravity-roll",
         help="Estimate the wing's passive roll in its bridle (the share of its weight "
              "along the span its lift carries; docs/validation.md).")] = True,
+    force_model_error: Annotated[float | None, typer.Option(
+        "--force-model-error", metavar="K", min=0.0,
+        help="What the model misses of the ground force, as a share of the weight the line "
+             "carries (kite, control unit, line), added to the force sensor's noise; "
+             "default 1 with a pitot (airborne, gps), 0 in the ground setup "
+             "(docs/validation.md).")] = None,
 ) -> None:
     """Estimate kite state, aerodynamic coefficients and the wind at the kite.
 
@@ -117,7 +123,8 @@ def command(
                           roughness_length=roughness_length, tuning=tuning,
                           angle_model=angle_model,
                           airspeed_scale=None if airspeed_scale else False,
-                          gravity_roll=None if gravity_roll else False)
+                          gravity_roll=None if gravity_roll else False,
+                          force_model_error=force_model_error)
     paths = result.write(output)
     s = result.summary
     typer.echo(json.dumps({

@@ -104,6 +104,12 @@ class EstimatorOptions:
     angle_model_error : float
         Relative uncertainty of the line model's turn of the ground angles from the chord,
         added to the angle noise (:func:`kitewind.model.pack_parameters`). [-]
+    force_model_error : float, optional
+        What the model misses of the ground force, as a share of the weight the line carries
+        (kite, control unit and line, ``g (m_kite + m_kcu + mu r)``), added in quadrature to
+        the force sensor's noise. Default: 1 in the setups with a pitot (airborne, gps),
+        where the pitot measures the airspeed the force would otherwise carry, 0 in the
+        ground setup, where the force is the only measure of it (docs/validation.md). [-]
     tether_drag_normal : bool
         Tether drag from the relative wind normal to the line only (cross-flow principle).
     angle_model_frozen : bool
@@ -174,6 +180,7 @@ class EstimatorOptions:
     force_model: str = "ground"
     all_lines: bool = True
     angle_model_error: float = 0.25
+    force_model_error: float | None = None
     tether_drag_normal: bool = True
     angle_model_frozen: bool = True
     line_passes: int = 2
@@ -186,9 +193,43 @@ class EstimatorOptions:
     depower_states: bool | None = None
     steering_offset: bool = True
     gravity_roll: float | bool | None = None
+    radial_speed_offset: bool | None = None
     low_memory_steps: int = 1_000_000
     smoother_cache_mb: float = 512.0
     tuning: Tuning | dict | str | Path | None = None
+
+
+#: ``force_model_error`` of a setup with a pitot (docs/validation.md, "The ground force's
+#: model error"): the model's miss of the ground force, as a share of the weight the line
+#: carries (kite, control unit, line).
+FORCE_MODEL_ERROR_WITH_PITOT = 1.0
+
+
+def _radial_speed_offset(opts: EstimatorOptions, used: tuple[str, ...], mode: str,
+                         system: System) -> bool:
+    """Whether the run carries the ``radial_speed_offset`` state.
+
+    The option, else: in reel-speed mode (where the drum's speed drives the model), with
+    the GPS velocity (which observes the state) and a suspended control unit (whose
+    pendulum makes the offset: 0.22-0.43 m/s RMS on the rigid-body Kitepower topology,
+    0.06 m/s on the EK30 without one; docs/validation.md).
+    """
+    if mode != "reel-speed":
+        return False
+    if opts.radial_speed_offset is not None:
+        return bool(opts.radial_speed_offset)
+    return "gps_velocity_x" in used and float(getattr(system, "kcu_mass", 0.0)) > 0.0
+
+
+def _force_model_error(opts: EstimatorOptions, used: tuple[str, ...]) -> float:
+    """The ground force's model error: the option, else 1 with a pitot and 0 without."""
+    if opts.force_model_error is not None:
+        value = float(opts.force_model_error)
+        if not (math.isfinite(value) and value >= 0):
+            raise ConfigurationError(
+                f"force_model_error must be finite and >= 0, got {opts.force_model_error!r}")
+        return value
+    return FORCE_MODEL_ERROR_WITH_PITOT if "airspeed_squared" in used else 0.0
 
 
 def estimate(log: FlightLog, *, system: System | None = None,
@@ -246,10 +287,12 @@ def estimate(log: FlightLog, *, system: System | None = None,
     depower = timeline.available("depower_input") and bool(want_depower)
     angle_model = _angle_model(opts.angle_model, log)
     layout = _layout(opts, selection.used, depower=depower,
-                     line_states=angle_model == "state")
+                     line_states=angle_model == "state",
+                     radial=_radial_speed_offset(opts, selection.used, mode, system))
     profile = _profile_settings(opts, timeline, seg)
     model_options = dict(force_model=opts.force_model, all_lines=opts.all_lines,
                          angle_model_error=opts.angle_model_error,
+                         force_model_error=_force_model_error(opts, selection.used),
                          tether_drag_normal=opts.tether_drag_normal,
                          angle_model_frozen=opts.angle_model_frozen,
                          reference_height=profile["reference_height_m"],
@@ -374,6 +417,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "angle_model": angle_model,
         "passes": pass_info,
         "force_model": opts.force_model,
+        "force_model_error": model_options["force_model_error"],
         "wind_profile": {k: v for k, v in profile.items() if k != "model_law"},
         "tuning": tuning.to_dict(),
         "site": site.to_dict(),
@@ -409,7 +453,7 @@ def _angle_model(requested: str, log: FlightLog) -> str:
 
 
 def _layout(opts: EstimatorOptions, used: tuple[str, ...], *, depower: bool,
-            line_states: bool = False) -> spec.Layout:
+            line_states: bool = False, radial: bool = False) -> spec.Layout:
     if opts.wind_profile not in ("none", "power", "log"):
         raise ConfigurationError(
             f"wind_profile must be none, power or log, not {opts.wind_profile!r}")
@@ -427,6 +471,8 @@ def _layout(opts: EstimatorOptions, used: tuple[str, ...], *, depower: bool,
         optional.append("steering_offset")
     if not _fixed_gravity_roll(opts) and opts.gravity_roll is not False:
         optional.append("gravity_roll")
+    if radial:
+        optional.append("radial_speed_offset")
     if line_states:
         optional += ["elevation_turn", "azimuth_turn"]
     return spec.Layout(tuple(optional))

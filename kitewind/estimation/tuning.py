@@ -11,7 +11,8 @@ Process noise (square roots per step at ``rate``; random walks scale with ``sqrt
 filter rate)``, the white acceleration noise with the inverse): ``position`` [m],
 ``velocity`` [m/s], ``acceleration`` [m/s^2], ``wind`` [m/s], ``c_L``, ``c_D`` [-], ``c_u``
 [rad], ``shear_exponent`` [-], ``veer`` [rad/m], ``airspeed_scale`` [-], ``c_L_depower``,
-``c_D_depower`` [-], ``line_turn`` [rad], ``steering_offset`` [-].
+``c_D_depower`` [-], ``line_turn`` [rad], ``steering_offset`` [-], ``gravity_roll`` [-],
+``radial_speed_offset`` [m/s].
 
 Sensor noise (standard deviations, SI, angles in rad): ``tether_length`` [m],
 ``tether_angle`` [rad], ``tether_force`` [N], ``tether_reelout_speed`` [m/s],
@@ -55,7 +56,7 @@ PAPER_PROCESS_NOISE: dict[str, float] = {
     "c_L": 5e-4, "c_D": 1e-5, "c_u": 5e-5,
     "shear_exponent": 0.0, "veer": 0.0, "airspeed_scale": 0.0,
     "c_L_depower": 0.0, "c_D_depower": 0.0, "line_turn": 0.0, "steering_offset": 0.0,
-    "gravity_roll": 0.0,
+    "gravity_roll": 0.0, "radial_speed_offset": 0.0,
 }
 
 #: kitewind's defaults: process-noise square roots per step at 100 Hz. Tuned on simulated
@@ -85,6 +86,9 @@ DEFAULT_PROCESS_NOISE: dict[str, float] = {
     # the kite's trim: steady over a flight, a few per cent per hour
     "steering_offset": 5e-6,  # [-]: 0.03 per hour
     "gravity_roll": 2e-5,  # [-]: 0.12 per hour
+    # the wing's radial speed about the drum's: 0.5 m/s stationary over its 2-s time
+    # (sigma sqrt(2 dt / tau) per step)
+    "radial_speed_offset": 0.05,  # [m/s]
 }
 
 

@@ -175,7 +175,7 @@ from . import spec as _spec
 __all__ = [
     "ANGLE_MASK", "IA", "ICD", "ICL", "ICU", "INPUT_NAMES", "IV", "IW", "IX",
     "MEASUREMENT_NAMES", "MODE_REEL_SPEED", "MODE_TORQUE", "NP", "NU", "NX", "NZ",
-    "PARAMETER_NAMES", "STATE_NAMES",
+    "PARAMETER_NAMES", "RADIAL_SPEED_TIME", "STATE_NAMES",
     "P_AREA", "P_DRUM_INERTIA", "P_DRUM_RADIUS", "P_GRAVITY", "P_KITE_MASS", "P_KITE_VOLUME",
     "P_RHO", "P_TETHER_CD", "P_TETHER_DIAMETER", "P_TETHER_DRAG_NORMAL",
     "P_TETHER_DRAG_WEIGHTING", "P_TETHER_MU", "P_TETHER_SAG", "P_ANGLE_MODEL", "P_FORCE_MODEL",
@@ -185,7 +185,7 @@ __all__ = [
     "U_STEERING", "U_TORQUE",
     "Z_ACCELERATION", "Z_AIRSPEED_SQUARED", "Z_AZIMUTH", "Z_ELEVATION", "Z_FORCE",
     "Z_GPS_POSITION", "Z_GPS_VELOCITY", "Z_LENGTH", "Z_REELOUT_SPEED", "Z_ELEVATION_MODEL_STD",
-    "Z_AZIMUTH_MODEL_STD", "Z_ELEVATION_SAG", "Z_AZIMUTH_SAG",
+    "Z_AZIMUTH_MODEL_STD", "Z_ELEVATION_SAG", "Z_AZIMUTH_SAG", "Z_FORCE_MODEL_STD",
     "AerodynamicForces", "aerodynamic_force", "fx", "fx_hx_into", "fx_into", "hx",
     "hx_into",
     "input_vector", "line_turn", "kite_acceleration", "model_acceleration", "pack_parameters",
@@ -268,7 +268,9 @@ P_PITOT_BELOW = 34
 P_LINE_VEER = 35
 P_POW_EXPONENT = 36
 P_POW0 = 37
-NP = 42
+P_FORCE_MODEL_ERROR = 42
+P_I_RADIAL = 43
+NP = 44
 PARAMETER_NAMES: tuple[str, ...] = (
     "air_density", "kite_area", "kite_mass", "kite_volume", "tether_mass_per_length",
     "tether_diameter", "tether_drag_coefficient", "drum_inertia", "drum_radius", "gravity",
@@ -280,6 +282,7 @@ PARAMETER_NAMES: tuple[str, ...] = (
     "index_steering_offset", "line_shear_exponent", "index_gravity_roll",
     "gravity_roll_fixed", "pitot_distance", "line_veer", "line_power_exponent",
     "line_power_0", "line_power_1", "line_power_2", "line_power_3", "line_power_4",
+    "force_model_error", "index_radial_speed_offset",
 )
 assert len(PARAMETER_NAMES) == NP
 #: Backwards-compatible name of the ground-angle model switch.
@@ -296,6 +299,7 @@ Z_GPS_VELOCITY = _spec.Z_GPS_VELOCITY
 Z_REELOUT_SPEED = _spec.Z_REELOUT_SPEED
 Z_ELEVATION_MODEL_STD = _spec.Z_ELEVATION_MODEL_STD
 Z_AZIMUTH_MODEL_STD = _spec.Z_AZIMUTH_MODEL_STD
+Z_FORCE_MODEL_STD = _spec.Z_FORCE_MODEL_STD
 Z_ELEVATION_SAG = _spec.Z_ELEVATION_SAG
 Z_AZIMUTH_SAG = _spec.Z_AZIMUTH_SAG
 NZ = _spec.NZ
@@ -314,9 +318,13 @@ _GL_W = np.array([0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
 _QUAD_S = 0.5 * (_GL_X + 1.0)
 _QUAD_W = 0.5 * _GL_W
 # the line-shear table P_POW0.. holds one factor per quadrature node
-assert _QUAD_S.shape[0] == NP - P_POW0
+assert P_POW0 + _QUAD_S.shape[0] == P_FORCE_MODEL_ERROR
 
 _EPS = 1e-9
+#: Correlation time of the ``radial_speed_offset`` state (a Gauss-Markov process): the
+#: swing of a wing about a control unit 11.5 m below it (pendulum period about 7 s) has
+#: its autocorrelation at 0.74 after 1 s and 0.23 after 2 s on the rigid-body simulator. [s]
+RADIAL_SPEED_TIME = 2.0
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -633,9 +641,13 @@ def _step(q, u, p, dt, out):
     v1 = q[_IV0 + 1] + dt * q[_IA0 + 1]
     v2 = q[_IV0 + 2] + dt * q[_IA0 + 2]
     mode = u[U_MODE]
+    i_radial = int(p[P_I_RADIAL])
     if mode <= 0.5:
         length = u[U_LENGTH] + p[P_KCU_DISTANCE]
         speed = u[U_REELOUT_SPEED]
+        if i_radial >= 0:
+            # the wing's radial speed is the drum's plus its own swing and the line's stretch
+            speed += q[i_radial]
         r = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
         if length > 0.0 and r > _EPS:
             k = length / r
@@ -665,6 +677,8 @@ def _step(q, u, p, dt, out):
     out[_IA0] = a0
     out[_IA0 + 1] = a1
     out[_IA0 + 2] = a2
+    if i_radial >= 0:
+        out[i_radial] = q[i_radial] * math.exp(-dt / RADIAL_SPEED_TIME)
     i = int(p[P_I_TURN])
     if i >= 0:
         # the line's turn relaxes to the quasi-static one within the time a transverse wave
@@ -854,6 +868,9 @@ def _write_measurements(q, u, lam, va2, p, out):
     # (the estimator passes offset_from only for the frozen line model)
     out[Z_ELEVATION_SAG] = sag_el
     out[Z_AZIMUTH_SAG] = sag_az
+    # a fraction of the weight the line carries: the kite, its control unit and the line
+    out[Z_FORCE_MODEL_STD] = p[P_FORCE_MODEL_ERROR] * p[P_GRAVITY] * (
+        p[P_KITE_MASS] + p[P_TETHER_MU] * r)
     return out
 
 
@@ -931,6 +948,7 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
                     profile_law: str = "power", roughness_length: float = 0.03,
                     shear_exponent: float = 0.0, all_lines: bool = False,
                     angle_model_error: float = 0.25,
+                    force_model_error: float = 0.0,
                     angle_model_frozen: bool = True,
                     line_shear_exponent: float = 1.0 / 7.0,
                     gravity_roll: float = 0.0, line_veer: float = 0.0) -> np.ndarray:
@@ -989,6 +1007,11 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
         Relative uncertainty of the line model's turn of the ground angles from the chord
         (its drag coefficient and quasi-static shape); the filter adds this fraction of the
         predicted turn in quadrature to the angle sensors' noise. [-]
+    force_model_error : float
+        Relative uncertainty of the modelled ground force (what constant ``c_L``, ``c_D``
+        and the point mass miss of a real wing's aerodynamics over a loop); the filter adds
+        this fraction of the predicted force in quadrature to the force sensor's noise.
+        Default 0 (the sensor's noise alone). [-]
     line_shear_exponent : float
         Power-law exponent of the wind along the line below the kite when the layout has no
         shear state and ``shear_exponent`` is 0 (default 1/7). [-]
@@ -1074,9 +1097,13 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
     p[P_Z0] = roughness_length
     p[P_SHEAR_FIXED] = shear_exponent
     p[P_ANGLE_MODEL_ERROR] = angle_model_error
+    if not (math.isfinite(force_model_error) and force_model_error >= 0):
+        raise ValueError(f"force_model_error must be finite and >= 0, got {force_model_error!r}")
+    p[P_FORCE_MODEL_ERROR] = force_model_error
     p[P_ANGLE_FROZEN] = 1.0 if angle_model_frozen else 0.0
     set_line_shear(p, line_shear_exponent)
     p[P_I_GROLL] = layout.index("gravity_roll")
+    p[P_I_RADIAL] = layout.index("radial_speed_offset")
     p[P_GRAVITY_ROLL] = gravity_roll
     p[P_PITOT_BELOW] = _pitot_offset(system)
     p[P_LINE_VEER] = line_veer

@@ -169,6 +169,11 @@ STATES: tuple[StateSpec, ...] = (
               optional=True, prior=0.5,
               description="fraction of the weight's component along the span that the "
                           "wing's passive roll in its bridle carries"),
+    StateSpec("radial_speed_offset", "m/s", 0.5, "radial_speed_offset", lower=-5.0,
+              upper=5.0, optional=True,
+              description="the kite's speed away from the station minus the drum's reel-out "
+                          "speed (the wing swinging about its suspended control unit, the "
+                          "line's stretch and sag): a Gauss-Markov process of 2 s"),
     StateSpec("elevation_turn", "rad", math.radians(2.0), "line_turn",
               lower=-math.radians(25.0), upper=math.radians(25.0), optional=True,
               description="elevation of the line at the ground minus the chord's"),
@@ -226,6 +231,10 @@ CHANNELS: tuple[ChannelSpec, ...] = (
                 "line elevation at the ground minus the chord's", offset_of="tether_elevation"),
     ChannelSpec("tether_azimuth_sag", "rad", "", "identity", False, "", (),
                 "line azimuth at the ground minus the chord's", offset_of="tether_azimuth"),
+    # auxiliary output: what the point-mass aerodynamics miss of the ground force (a
+    # fraction of the modelled force), never measured
+    ChannelSpec("tether_force_model_std", "N", "", "identity", False, "", (),
+                "model standard deviation of the ground force", noise_of="tether_force"),
 )
 
 #: Channel names in measurement-vector order.
@@ -291,6 +300,7 @@ Z_ELEVATION_MODEL_STD = channel_index("tether_elevation_model_std")
 Z_AZIMUTH_MODEL_STD = channel_index("tether_azimuth_model_std")
 Z_ELEVATION_SAG = channel_index("tether_elevation_sag")
 Z_AZIMUTH_SAG = channel_index("tether_azimuth_sag")
+Z_FORCE_MODEL_STD = channel_index("tether_force_model_std")
 #: ``noise_from`` of the filter: channel -> index of its model-std output, -1 for none.
 NOISE_FROM = np.full(len(CHANNELS), -1, dtype=np.int64)
 #: ``offset_from`` of the filter: channel -> index of its frozen additive correction.

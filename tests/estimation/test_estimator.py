@@ -92,6 +92,22 @@ def test_setup_uses_only_what_the_log_has(pointmass_flight):
                           setup="gps", smooth=False)
     assert "gps_position_x" in res.summary["measurements_missing"]
     assert "acceleration_x" in res.summary["measurements_used"]
+    # with the pitot, the ground force carries its model error (one weight of the line's
+    # load, docs/validation.md)
+    assert res.summary["force_model_error"] == 1.0
+
+
+def test_force_model_error_default_per_setup_and_override(pointmass_flight):
+    log = pointmass_flight.log
+    short = log.between(log.start, log.start + pd.Timedelta("3min"))
+    ground = _quiet_estimate(short, setup="ground", smooth=False)
+    assert ground.summary["force_model_error"] == 0.0
+    loose = _quiet_estimate(short, setup="ground", smooth=False, force_model_error=3.0)
+    assert loose.summary["force_model_error"] == 3.0
+    # a looser force moves the estimate (the channel is used), and only through the noise
+    assert not np.array_equal(loose.mean, ground.mean)
+    with pytest.raises(ConfigurationError, match="force_model_error"):
+        _quiet_estimate(short, setup="ground", force_model_error=-1.0)
 
 
 def test_unknown_setup_and_option(pointmass_flight):

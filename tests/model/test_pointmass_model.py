@@ -38,6 +38,7 @@ from kitewind.model import (
     Z_AZIMUTH,
     Z_ELEVATION,
     Z_FORCE,
+    Z_FORCE_MODEL_STD,
     Z_GPS_POSITION,
     Z_GPS_VELOCITY,
     Z_LENGTH,
@@ -70,8 +71,9 @@ def _flying_state():
 
 
 def test_layout_constants():
-    # 15 measurement channels and 4 auxiliary outputs of the line model
-    assert NX == 14 and len(STATE_NAMES) == NX and NZ == len(MEASUREMENT_NAMES) == 19
+    # 15 measurement channels, 4 auxiliary outputs of the line model and the ground force's
+    # model standard deviation
+    assert NX == 14 and len(STATE_NAMES) == NX and NZ == len(MEASUREMENT_NAMES) == 20
     assert NU == 11
     assert [STATE_NAMES[i] for i in range(NX)][IW] == ["wind_x", "wind_y"]
     assert STATE_NAMES[ICL] == "c_L" and STATE_NAMES[ICD] == "c_D" and STATE_NAMES[ICU] == "c_u"
@@ -579,3 +581,46 @@ def test_line_shear_table_gives_the_same_numbers_as_pow():
     flat = pack_parameters(SYSTEM, force_model="ground", all_lines=True,
                            line_shear_exponent=0.0)
     assert not np.array_equal(hx(q, u, p), hx(q, u, flat))
+
+
+def test_force_model_std_is_a_share_of_the_weight_the_line_carries():
+    # g (kite + KCU + line of the kite's distance) times the share; 0 by default
+    system = load_system("kitepower-v3")
+    x = np.array([150.0, 20.0, 180.0])
+    r = np.linalg.norm(x)
+    q = state_vector(x, np.array([0.0, 20.0, 0.0]), np.array([8.0, 0.0]), c_L=0.8,
+                     c_D=0.15, c_u=0.3)
+    u = input_vector(steering=0.0, length=r - system.kcu_distance, reelout_speed=2.0)
+    assert hx(q, u, pack_parameters(system))[Z_FORCE_MODEL_STD] == 0.0
+    p = pack_parameters(system, force_model_error=0.5)
+    weight = 9.81 * (system.kite_mass + system.kcu_mass + system.tether_mass_per_length * r)
+    z = hx(q, u, p)
+    assert z[Z_FORCE_MODEL_STD] == pytest.approx(0.5 * weight, rel=1e-12)
+    # the other outputs do not depend on it
+    z0 = hx(q, u, pack_parameters(system))
+    keep = np.arange(NZ) != Z_FORCE_MODEL_STD
+    assert np.array_equal(z[keep], z0[keep], equal_nan=True)
+    with pytest.raises(ValueError, match="force_model_error"):
+        pack_parameters(system, force_model_error=-0.1)
+
+
+def test_radial_speed_offset_adds_to_the_drum_speed_and_relaxes():
+    from kitewind.model import RADIAL_SPEED_TIME, spec  # noqa: PLC0415
+
+    layout = spec.Layout(("radial_speed_offset",))
+    p = pack_parameters(SYSTEM, layout=layout)
+    i = layout.index("radial_speed_offset")
+    x = np.array([150.0, 20.0, 180.0])
+    r = np.linalg.norm(x)
+    core = state_vector(x, np.array([0.0, 20.0, 0.0]), np.array([8.0, 0.0]), c_L=0.8,
+                        c_D=0.15, c_u=0.3)
+    q = np.concatenate([core, [0.4]])
+    u = input_vector(steering=0.0, length=r, reelout_speed=2.0)
+    dt = 0.01
+    out = fx(q, u, p, dt)
+    rhat = out[IX] / np.linalg.norm(out[IX])
+    assert rhat @ out[IV] == pytest.approx(2.0 + 0.4, abs=1e-12)
+    assert out[i] == pytest.approx(0.4 * math.exp(-dt / RADIAL_SPEED_TIME), rel=1e-14)
+    # without the state the drum's speed alone
+    plain = fx(core, u, pack_parameters(SYSTEM), dt)
+    assert (plain[IX] / np.linalg.norm(plain[IX])) @ plain[IV] == pytest.approx(2.0, abs=1e-12)
