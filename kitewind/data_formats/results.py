@@ -66,7 +66,7 @@ RESULT_UNITS: dict[str, str] = {
     "veer": "deg/100 m", "wind_speed_ref_shear_exponent_cov": "m/s",
     # optional estimator states (kitewind.model.spec), so a table read back writes again
     "airspeed_scale": "-", "c_L_depower": "-", "c_D_depower": "-", "steering_offset": "-",
-    "gravity_roll": "-",
+    "gravity_roll": "-", "radial_speed_offset": "m/s",
     "elevation_turn": "rad", "azimuth_turn": "rad",
 }
 
