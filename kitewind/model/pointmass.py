@@ -1008,10 +1008,10 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
         (its drag coefficient and quasi-static shape); the filter adds this fraction of the
         predicted turn in quadrature to the angle sensors' noise. [-]
     force_model_error : float
-        Relative uncertainty of the modelled ground force (what constant ``c_L``, ``c_D``
-        and the point mass miss of a real wing's aerodynamics over a loop); the filter adds
-        this fraction of the predicted force in quadrature to the force sensor's noise.
-        Default 0 (the sensor's noise alone). [-]
+        Uncertainty of the modelled ground force as a share of the weight the line carries,
+        ``g (m_kite + m_kcu + mu r)`` (what the point mass on a quasi-static line misses of
+        a kite, its control unit and the line); the filter adds it in quadrature to the
+        force sensor's noise. Default 0 (the sensor's noise alone). [-]
     line_shear_exponent : float
         Power-law exponent of the wind along the line below the kite when the layout has no
         shear state and ``shear_exponent`` is 0 (default 1/7). [-]

@@ -231,8 +231,8 @@ CHANNELS: tuple[ChannelSpec, ...] = (
                 "line elevation at the ground minus the chord's", offset_of="tether_elevation"),
     ChannelSpec("tether_azimuth_sag", "rad", "", "identity", False, "", (),
                 "line azimuth at the ground minus the chord's", offset_of="tether_azimuth"),
-    # auxiliary output: what the point-mass aerodynamics miss of the ground force (a
-    # fraction of the modelled force), never measured
+    # auxiliary output: what the point mass misses of the ground force (a share of the
+    # weight the line carries), never measured
     ChannelSpec("tether_force_model_std", "N", "", "identity", False, "", (),
                 "model standard deviation of the ground force", noise_of="tether_force"),
 )
