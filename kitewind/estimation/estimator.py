@@ -152,6 +152,12 @@ class EstimatorOptions:
         window, and the filter explains the missing side force with the wind). None or
         True (default): the fraction is a state (prior 0.5 +- 0.5, a slow random walk);
         False: no passive roll (the paper); a number: that fixed fraction.
+    radial_speed_offset : bool or None
+        The wing's speed away from the station minus the drum's reel-out speed (its swing
+        about a suspended control unit) as a state, added to the drum's speed in the
+        reel-speed constraint. None (default): a state in reel-speed mode when the setup
+        uses the GPS velocity and the system has a control unit (``kcu_mass > 0``); True or
+        False forces it (torque mode never carries it: the drum's speed is not an input).
     start_under_tension : bool
         Start the filter at the first moment of the flying part where the tether is under
         at least its median tension (a reel-out), and report the seconds skipped before.
