@@ -175,7 +175,7 @@ from . import spec as _spec
 __all__ = [
     "ANGLE_MASK", "IA", "ICD", "ICL", "ICU", "INPUT_NAMES", "IV", "IW", "IX",
     "MEASUREMENT_NAMES", "MODE_REEL_SPEED", "MODE_TORQUE", "NP", "NU", "NX", "NZ",
-    "PARAMETER_NAMES", "RADIAL_SPEED_TIME", "STATE_NAMES",
+    "LINE_RELAXATION", "PARAMETER_NAMES", "RADIAL_SPEED_TIME", "STATE_NAMES",
     "P_AREA", "P_DRUM_INERTIA", "P_DRUM_RADIUS", "P_GRAVITY", "P_KITE_MASS", "P_KITE_VOLUME",
     "P_RHO", "P_TETHER_CD", "P_TETHER_DIAMETER", "P_TETHER_DRAG_NORMAL",
     "P_TETHER_DRAG_WEIGHTING", "P_TETHER_MU", "P_TETHER_SAG", "P_ANGLE_MODEL", "P_FORCE_MODEL",
@@ -325,6 +325,9 @@ _EPS = 1e-9
 #: swing of a wing about a control unit 11.5 m below it (pendulum period about 7 s) has
 #: its autocorrelation at 0.74 after 1 s and 0.23 after 2 s on the rigid-body simulator. [s]
 RADIAL_SPEED_TIME = 2.0
+#: The ``state`` angle model's turn relaxes within this share of the line's drag time
+#: (:func:`_step`: the second-order term of a drag-damped line, 7/10).
+LINE_RELAXATION = 0.7
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -572,7 +575,33 @@ def _line_ground_load(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_s
     is the measured tension, its direction the line's tangent at the ground (a taut line
     carries force only along itself). [N]
     """
+    q0, q1, q2, _ = _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1,
+                                line_shear, mu, dia, p, veer)
+    return q0, q1, q2
+
+
+@numba.njit(cache=True)
+def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, mu, dia, p,
+                veer=0.0):
+    """:func:`_line_ground_load` and the line's drag damping ``int_0^1 c(s) s (1 - s) ds``.
+
+    ``c(s)`` [kg/(m s)] is the drag's change per unit of the element's speed along the
+    kite's crosswind motion: ``k (|u| + (u . e)^2 / |u|)`` for the normal relative wind
+    ``u`` and the motion's direction ``e`` (``1.5 k |u|`` when the kite does not move
+    crosswind). Returns ``(Q0, Q1, Q2, damping)``. [N], [kg/(m s)]
+    """
     k = 0.5 * p[P_RHO] * dia * p[P_TETHER_CD]
+    vr = v0 * rx + v1 * ry + v2 * rz
+    e0 = v0 - vr * rx
+    e1 = v1 - vr * ry
+    e2 = v2 - vr * rz
+    ne = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    moving = ne > 1e-6
+    if moving:
+        e0 /= ne
+        e1 /= ne
+        e2 /= ne
+    damping = 0.0
     g = p[P_GRAVITY]
     sheared = line_shear != 0.0
     turn = veer * rz * length  # the wind at the line's end against the wind at the ground
@@ -601,12 +630,17 @@ def _line_ground_load(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_s
         u0 -= ur * rx
         u1 -= ur * ry
         u2 -= ur * rz
-        dn = k * math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        dn = k * nu
+        if nu > 1e-9:
+            ue = u0 * e0 + u1 * e1 + u2 * e2
+            damping += _QUAD_W[i] * s * (1.0 - s) * k * (
+                nu + ue * ue / nu if moving else 1.5 * nu)
         c = _QUAD_W[i] * (1.0 - s)
         q0 += c * (dn * u0 - mu * s * a0)
         q1 += c * (dn * u1 - mu * s * a1)
         q2 += c * (dn * u2 - mu * s * a2 - mu * g)
-    return q0 * length, q1 * length, q2 * length
+    return q0 * length, q1 * length, q2 * length, damping
 
 
 @numba.njit(cache=True)
@@ -681,11 +715,14 @@ def _step(q, u, p, dt, out):
         out[i_radial] = q[i_radial] * math.exp(-dt / RADIAL_SPEED_TIME)
     i = int(p[P_I_TURN])
     if i >= 0:
-        # the line's turn relaxes to the quasi-static one within the time a transverse wave
-        # needs to run along the line, tau = L sqrt(mu / T)
-        d_el, d_az, tension = _line_turn(out, u, lam, p)
-        r = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-        tau = _line_length(r, p) * math.sqrt(p[P_ANGLE_MU] / tension)
+        # the line's turn relaxes to the quasi-static one. The quasi-static turn already
+        # holds the line's first-order response to the kite's crosswind motion (its drag: a
+        # lag of tau_d; its inertia), so the relaxation carries only the second order: the
+        # ground slope of a drag-damped line whose end moves, kL / sinh(kL) with
+        # (kL)^2 = 6 i omega tau_d, is 1 - i omega tau_d - 0.7 omega^2 tau_d^2, and a
+        # relaxed turn -i omega tau_d / (1 + i omega tau) gives that for tau = 0.7 tau_d
+        d_el, d_az, tension, tau_d = _line_turn(out, u, lam, p)
+        tau = LINE_RELAXATION * tau_d
         g = 1.0 - math.exp(-dt / tau) if tau > 1e-9 else 1.0
         out[i] = q[i] + g * (d_el - q[i])
         out[i + 1] = q[i + 1] + g * (d_az - q[i + 1])
@@ -728,9 +765,11 @@ def hx_into(q, u, p, out):
 def _line_turn(q, u, lam, p):
     """Turn of the angle-sensing line's tangent at the ground from the chord.
 
-    Returns ``(elevation turn, azimuth turn, tension)``: the line's own loads
+    Returns ``(elevation turn, azimuth turn, tension, drag time)``: the line's own loads
     (:func:`_line_ground_load`, with its own mass and diameter) against its measured tension
-    (``U_ANGLE_TENSION``; the model's ``lambda`` when missing). [rad], [rad], [N]
+    (``U_ANGLE_TENSION``; the model's ``lambda`` when missing), and the time its drag needs
+    to carry a crosswind motion of the kite down to the ground, ``L^2 int c s (1 - s) ds / T``
+    (:func:`_line_loads`). [rad], [rad], [N], [s]
     """
     x0 = q[_IX0]
     x1 = q[_IX0 + 1]
@@ -744,10 +783,10 @@ def _line_turn(q, u, lam, p):
     w0, w1, shear = _profile(q, x2, p)
     length = _line_length(r, p)
     k = length / r  # the kite's velocity and acceleration scaled to the line's end
-    g0, g1, g2 = _line_ground_load(rx, ry, rz, length, k * q[_IV0], k * q[_IV0 + 1],
-                                   k * q[_IV0 + 2], k * q[_IA0], k * q[_IA0 + 1],
-                                   k * q[_IA0 + 2], w0, w1, shear, p[P_ANGLE_MU],
-                                   p[P_ANGLE_DIAMETER], p, _veer(q, p))
+    g0, g1, g2, damping = _line_loads(rx, ry, rz, length, k * q[_IV0], k * q[_IV0 + 1],
+                                      k * q[_IV0 + 2], k * q[_IA0], k * q[_IA0 + 1],
+                                      k * q[_IA0 + 2], w0, w1, shear, p[P_ANGLE_MU],
+                                      p[P_ANGLE_DIAMETER], p, _veer(q, p))
     tension = u[U_ANGLE_TENSION]
     if not (tension > 1.0):
         tension = lam if lam > 1.0 else 1.0
@@ -767,7 +806,7 @@ def _line_turn(q, u, lam, p):
         d_az -= 2.0 * math.pi
     elif d_az < -math.pi:
         d_az += 2.0 * math.pi
-    return d_el, d_az, tension
+    return d_el, d_az, tension, length * length * damping / tension
 
 
 @numba.njit(cache=True)
@@ -806,7 +845,7 @@ def _write_measurements(q, u, lam, va2, p, out):
     elevation = chord_el
     azimuth = chord_az
     if angle_model > 0.5 and angle_model < 1.5:  # quasi-static line, this sigma point
-        sag_el, sag_az, tension = _line_turn(q, u, lam, p)
+        sag_el, sag_az, tension, _ = _line_turn(q, u, lam, p)
         # as good as its drag coefficient and quasi-static shape: the uncertainty is a
         # fraction of the turn
         model_std = p[P_ANGLE_MODEL_ERROR] * math.sqrt(sag_el * sag_el + sag_az * sag_az)

@@ -624,3 +624,66 @@ def test_radial_speed_offset_adds_to_the_drum_speed_and_relaxes():
     # without the state the drum's speed alone
     plain = fx(core, u, pack_parameters(SYSTEM), dt)
     assert (plain[IX] / np.linalg.norm(plain[IX])) @ plain[IV] == pytest.approx(2.0, abs=1e-12)
+
+
+def test_line_turn_state_relaxes_within_the_line_drag_time():
+    # The `state` angle model's turn relaxes to the quasi-static one within 0.7 tau_d, tau_d
+    # = L^2 int c(s) s (1 - s) ds / T the time the line's drag needs to carry a crosswind
+    # motion of the kite to the ground. In still air, with the kite moving crosswind at v,
+    # the element at s meets -s v: c(s) = k (s v + s v) = 2 k s v, so the integral is
+    # k v / 6 (Gauss-Legendre of 5 points is exact for that cubic).
+    from kitewind.model import pointmass as pm
+    from kitewind.model import spec
+
+    layout = spec.Layout(("elevation_turn", "azimuth_turn"))
+    p = pack_parameters(SYSTEM, layout=layout, angle_model="state")
+    length, el, v, tension = 300.0, math.radians(30.0), 20.0, 1500.0
+    r = (math.cos(el), 0.0, math.sin(el))
+    k = 0.5 * p[P_RHO] * p[P_TETHER_DIAMETER] * p[P_TETHER_CD]
+    args = (r[0], r[1], r[2], length, 0.0, v, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            p[pm.P_ANGLE_MU], p[pm.P_ANGLE_DIAMETER], p)
+    *load, damping = pm._line_loads(*args)
+    k_angle = 0.5 * p[P_RHO] * p[pm.P_ANGLE_DIAMETER] * p[P_TETHER_CD]
+    assert damping == pytest.approx(k_angle * v / 6.0, rel=1e-12)
+    assert tuple(load) == pm._line_ground_load(*args)  # the same loads, to the bit
+    assert k > 0.0
+    # one step of fx moves the turn states towards the line's quasi-static turn by
+    # 1 - exp(-dt / (0.7 tau_d)), tau_d from the propagated state and the measured tension
+    q = np.zeros(layout.n)
+    q[:NX] = state_vector(length * np.array(r), np.array([0.0, v, 0.0]), np.array([0.0, 0.0]),
+                          c_L=0.8, c_D=0.15, c_u=0.0)
+    u = input_vector(length=length, reelout_speed=0.0, angle_line_tension=tension)
+    dt = 0.01
+    out = fx(q, u, p, dt)
+    d_el, d_az, t_used, tau_d = pm._line_turn(out, u, 0.0, p)
+    assert t_used == tension
+    r_new = float(np.linalg.norm(out[IX]))
+    assert tau_d == pytest.approx(pm._line_length(r_new, p) ** 2 * pm._line_loads(
+        *(out[IX] / r_new), pm._line_length(r_new, p),
+        *(out[IV] * pm._line_length(r_new, p) / r_new), *(out[IA] * pm._line_length(
+            r_new, p) / r_new), 0.0, 0.0, 0.0, p[pm.P_ANGLE_MU], p[pm.P_ANGLE_DIAMETER],
+        p)[3] / tension, rel=1e-12)
+    assert 0.05 < tau_d < 5.0
+    g = 1.0 - math.exp(-dt / (pm.LINE_RELAXATION * tau_d))
+    i = layout.index("elevation_turn")
+    assert abs(d_el) > 1e-4 and abs(d_az) > 1e-4  # weight and drag turn the line
+    assert out[i] == pytest.approx(g * d_el, rel=1e-9)
+    assert out[i + 1] == pytest.approx(g * d_az, rel=1e-9)
+
+
+def test_line_relaxation_matches_a_drag_damped_line():
+    # the quasi-static turn's lag and a relaxation of 0.7 tau_d give the ground slope of a
+    # drag-damped line whose end moves, kL / sinh(kL) with (kL)^2 = 6 i omega tau_d, to
+    # within 0.2 % in magnitude and 0.4 deg in phase up to omega tau_d = 0.5 (a relaxation of
+    # tau_d, or none, is 5-6 % off there)
+    from kitewind.model import pointmass as pm
+
+    for wt in (0.1, 0.25, 0.5):
+        kl = np.sqrt(6j * wt)
+        exact = kl / np.sinh(kl)
+        model = 1.0 + (-1j * wt) / (1.0 + 1j * wt * pm.LINE_RELAXATION)
+        assert abs(model) == pytest.approx(abs(exact), rel=2e-3)
+        assert np.degrees(abs(np.angle(model / exact))) < 0.4
+    for f in (0.0, 1.0):
+        assert abs(abs(1.0 + (-0.5j) / (1.0 + 0.5j * f)) / abs(np.sqrt(3j) / np.sinh(
+            np.sqrt(3j))) - 1.0) > 0.05
