@@ -1020,7 +1020,8 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
         line turn computed beforehand, see :func:`line_turn`), with ``U_ANGLE_STD`` as the
         model's own uncertainty. ``state``: the chord turned by the states
         ``elevation_turn``, ``azimuth_turn``, which relax to the quasi-static line's turn
-        within ``L sqrt(mu / T)`` (a transverse wave's time along the line) and carry
+        within ``LINE_RELAXATION`` of the line's drag time ``L^2 int c s (1 - s) ds / T``
+        (the second-order response of a drag-damped line, see :func:`_step`) and carry
         process noise for what the quasi-static model misses.
     force_model : {"kite", "ground"}
         ``kite``: the measured force is the model tension ``lambda`` (the paper). ``ground``:
