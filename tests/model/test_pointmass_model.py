@@ -639,14 +639,12 @@ def test_line_turn_state_relaxes_within_the_line_drag_time():
     p = pack_parameters(SYSTEM, layout=layout, angle_model="state")
     length, el, v, tension = 300.0, math.radians(30.0), 20.0, 1500.0
     r = (math.cos(el), 0.0, math.sin(el))
-    k = 0.5 * p[P_RHO] * p[P_TETHER_DIAMETER] * p[P_TETHER_CD]
     args = (r[0], r[1], r[2], length, 0.0, v, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
             p[pm.P_ANGLE_MU], p[pm.P_ANGLE_DIAMETER], p)
     *load, damping = pm._line_loads(*args)
-    k_angle = 0.5 * p[P_RHO] * p[pm.P_ANGLE_DIAMETER] * p[P_TETHER_CD]
-    assert damping == pytest.approx(k_angle * v / 6.0, rel=1e-12)
+    k = 0.5 * p[P_RHO] * p[pm.P_ANGLE_DIAMETER] * p[P_TETHER_CD]
+    assert damping == pytest.approx(k * v / 6.0, rel=1e-12)
     assert tuple(load) == pm._line_ground_load(*args)  # the same loads, to the bit
-    assert k > 0.0
     # one step of fx moves the turn states towards the line's quasi-static turn by
     # 1 - exp(-dt / (0.7 tau_d)), tau_d from the propagated state and the measured tension
     q = np.zeros(layout.n)
@@ -658,11 +656,12 @@ def test_line_turn_state_relaxes_within_the_line_drag_time():
     d_el, d_az, t_used, tau_d = pm._line_turn(out, u, 0.0, p)
     assert t_used == tension
     r_new = float(np.linalg.norm(out[IX]))
-    assert tau_d == pytest.approx(pm._line_length(r_new, p) ** 2 * pm._line_loads(
-        *(out[IX] / r_new), pm._line_length(r_new, p),
-        *(out[IV] * pm._line_length(r_new, p) / r_new), *(out[IA] * pm._line_length(
-            r_new, p) / r_new), 0.0, 0.0, 0.0, p[pm.P_ANGLE_MU], p[pm.P_ANGLE_DIAMETER],
-        p)[3] / tension, rel=1e-12)
+    line = pm._line_length(r_new, p)
+    scale = line / r_new  # the kite's velocity and acceleration at the line's end
+    damping_new = pm._line_loads(*(out[IX] / r_new), line, *(out[IV] * scale),
+                                 *(out[IA] * scale), 0.0, 0.0, 0.0, p[pm.P_ANGLE_MU],
+                                 p[pm.P_ANGLE_DIAMETER], p)[3]
+    assert tau_d == pytest.approx(line**2 * damping_new / tension, rel=1e-12)
     assert 0.05 < tau_d < 5.0
     g = 1.0 - math.exp(-dt / (pm.LINE_RELAXATION * tau_d))
     i = layout.index("elevation_turn")
@@ -675,7 +674,7 @@ def test_line_relaxation_matches_a_drag_damped_line():
     # the quasi-static turn's lag and a relaxation of 0.7 tau_d give the ground slope of a
     # drag-damped line whose end moves, kL / sinh(kL) with (kL)^2 = 6 i omega tau_d, to
     # within 0.2 % in magnitude and 0.4 deg in phase up to omega tau_d = 0.5 (a relaxation of
-    # tau_d, or none, is 5-6 % off there)
+    # tau_d, or none, is 6-17 % off there)
     from kitewind.model import pointmass as pm
 
     for wt in (0.1, 0.25, 0.5):
