@@ -12,8 +12,9 @@ __all__ = ["MAX_DOWNWIND_ANGLE", "converged_flags", "moving_sum"]
 _IW = spec.I_WIND.start
 
 #: A pumping kite's mean course over ten minutes lies near the wind's direction (within
-#: 16 deg on the real 2019 flight, 9 deg on the simulators; the traction falls as the cube
-#: of the cosine of that angle), so a wind further from it than this is a wrong solution.
+#: 16 deg on the real 2019 flight, 9 deg on the simulated logs checked; the traction falls
+#: as the cube of the cosine of that angle), so a wind further from it than this is a wrong
+#: solution.
 #: [deg]
 MAX_DOWNWIND_ANGLE = 45.0
 
