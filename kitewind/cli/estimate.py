@@ -105,12 +105,15 @@ def command(
                                      "log; lidar files go to kitewind report --lidar")
         if log_kind is None:
             raise unknown_file_error(log)
-    flight = read_log(log, format=log_format)
-    sys_obj = load_system(system) if system else None
-    from ..estimation._compile import kernels_cached
+    from ..estimation._compile import compile_in_background, kernels_cached
 
     if not kernels_cached():
+        # the kernels compile in a second process while the log is read and the model
+        # compiles here (docs/performance.md)
         typer.echo("compiling kernels, first run only (15-30 s)", err=True)
+        compile_in_background()
+    flight = read_log(log, format=log_format)
+    sys_obj = load_system(system) if system else None
     # hand the log over without keeping a reference here: estimate() lets go of its
     # streams before the filter runs (a 10-hour, 100 Hz day: peak RSS 3.42 -> 2.93 GB,
     # docs/performance.md)

@@ -1,4 +1,11 @@
-"""Lazy, disk-cached compilation of the filter kernels for first-class model functions."""
+"""Lazy, disk-cached compilation of the filter kernels for first-class model functions.
+
+On the first run after an install the kernels compile (15-30 s). The command line can hand
+that to a second process (:func:`compile_in_background`) while it reads the log and the model
+compiles here: the kernels are typed on the model contract, not on the model, so the two
+compile independently, and :func:`_get` waits for the other process before it looks at the
+disk cache.
+"""
 
 from __future__ import annotations
 
@@ -35,7 +42,28 @@ def _no_fx_into(x, u, p, dt, out):  # pragma: no cover - placeholder, never call
 def _no_hx_into(x, u, p, out):  # pragma: no cover - placeholder, never called
     return out
 
+
 _DISPATCHERS: dict[tuple[str, tuple[Any, ...]], Any] = {}
+_BACKGROUND: list[Any] = []  # the process compiling the kernels, while it runs
+
+_f64 = types.float64
+_i64 = types.int64
+_a1, _a2, _a3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
+_i1 = types.int64[::1]
+#: The argument types the estimator passes the kernels on logs up to ``low_memory_steps``
+#: (float64 storage); a test checks them against a real run. Longer logs store in float32
+#: and compile their own variants.
+KERNEL_TYPES: dict[str, tuple[Any, ...]] = {
+    "filter_chunk": (
+        FX_TYPE, HX_TYPE, FX_INTO_TYPE, HX_INTO_TYPE, types.boolean,
+        _a1, _a2, _a2, _a2, _a2, _a1, _a1, _f64,  # x S u z Qs Rs p dt
+        types.boolean[::1], _i1, _i1, _f64, _f64, _f64, _f64,  # angle .. gate
+        _a1, _a1, _i64, _i64, _i64, _i64, _i64,  # xmin xmax fx_off k0 k1 n_total out_off
+        _a2, _a2, _a1, types.int32[::1], _i1, _i1, _i1,  # out_x .. stats
+        _i64, _a2, _a3, _a2, _a3, _a3, _a2),  # ck_every ck_x ck_S seg_xf seg_Sf seg_Xp seg_xpr
+    "smooth_segment": (
+        _i64, _i64, _i64, _a2, _f64, _f64, _f64, _a2, _a3, _a3, _a2, _a1, _a2, _a2, _a2, _i1),
+}
 
 
 def check_model_function(func: Callable[..., Any], name: str) -> None:
@@ -46,13 +74,18 @@ def check_model_function(func: Callable[..., Any], name: str) -> None:
             "loop is compiled and calls the model without Python")
 
 
+def _compile_kernel(name: str, arg_types: tuple[Any, ...]) -> Any:
+    func = getattr(_kernels, name)
+    return nb.njit(types.void(*arg_types), cache=True, fastmath=_kernels.FASTMATH)(func)
+
+
 def _get(name: str, first: tuple[Any, ...], args: tuple[Any, ...]) -> Any:
     arg_types = first + tuple(nb.typeof(a) for a in args)
     key = (name, arg_types)
     disp = _DISPATCHERS.get(key)
     if disp is None:
-        func = getattr(_kernels, name)
-        disp = nb.njit(types.void(*arg_types), cache=True, fastmath=_kernels.FASTMATH)(func)
+        wait_for_background()  # it may be writing this kernel to the disk cache
+        disp = _compile_kernel(name, arg_types)
         _DISPATCHERS[key] = disp
     return disp
 
@@ -143,3 +176,79 @@ def kernels_cached() -> bool:
         if not fresh:
             return False
     return True
+
+
+def compile_in_background(*, model: bool = False, setup: str = "ground") -> bool:
+    """Compile the kernels into numba's disk cache in a second process, when they are not there.
+
+    Returns whether a process was started. The filter and smoother kernels compile there
+    (for :data:`KERNEL_TYPES`) while this process goes on (reading the log, compiling the
+    model on its first use); the first kernel call here waits for it and then loads the
+    kernels from the cache. With ``model=True`` the process also runs a short estimate of
+    the embedded example log in ``setup`` (``airborne`` for ``gps``: the log has no GPS),
+    which compiles the model functions and everything
+    else the estimator calls (for a caller that is busy with other work meanwhile: the demo
+    simulates). A process that fails costs nothing but its time: this one then compiles
+    what it needs itself.
+    """
+    import os
+    import subprocess
+    import sys
+
+    if _BACKGROUND or kernels_cached():
+        return False
+    code = ("from kitewind.estimation._compile import _compile_main; "
+            f"_compile_main(model={bool(model)}, setup={setup!r})")
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=dict(os.environ))
+    except OSError:
+        return False
+    _BACKGROUND.append(proc)
+    import atexit
+
+    atexit.register(_stop_background)
+    return True
+
+
+def _stop_background() -> None:
+    """At exit: stop a background compile this process no longer waits for."""
+    while _BACKGROUND:
+        proc = _BACKGROUND.pop()
+        if proc.poll() is None:
+            proc.terminate()
+
+
+def background_running() -> bool:
+    """Whether the process of :func:`compile_in_background` is still compiling."""
+    return any(proc.poll() is None for proc in _BACKGROUND)
+
+
+def wait_for_background() -> None:
+    """Wait for the process of :func:`compile_in_background`, if one runs."""
+    while _BACKGROUND:
+        proc = _BACKGROUND.pop()
+        try:
+            proc.wait()
+        except KeyboardInterrupt:
+            proc.kill()
+            raise
+
+
+def _compile_main(*, model: bool = False, setup: str = "ground") -> None:
+    """Entry point of the background process (see :func:`compile_in_background`)."""
+    import warnings
+
+    for name, arg_types in KERNEL_TYPES.items():
+        _compile_kernel(name, arg_types)
+    if model:
+        from ..data_formats import read_log
+        from ..data_formats.example import example_log_path
+        from .estimator import estimate
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            # the example log has no GPS; every setup compiles the same model functions
+            estimate(read_log(example_log_path()),
+                     setup="airborne" if setup == "gps" else setup)

@@ -68,7 +68,11 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
     from ..data_formats import write_mcap
     from ..data_formats.results import write_truth
     from ..estimation import estimate
-    from ..estimation._compile import kernels_cached
+    from ..estimation._compile import (
+        background_running,
+        compile_in_background,
+        wait_for_background,
+    )
     from ..estimation.evaluation import evaluate
     from ..reports import build_report
     from ..simulation.api import simulate
@@ -88,6 +92,9 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
         if stage and line:
             stage(line)
 
+    # first run after an install: the estimator compiles in a second process while this one
+    # simulates (docs/performance.md)
+    compiling = compile_in_background(model=True, setup=setup)
     t = time.perf_counter()
     sim = simulate(scenario, fidelity=fidelity, duration=duration, seed=seed, lidar=True)
     write_mcap(sim.log, files["log"])
@@ -99,8 +106,11 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
             f"({timings['simulate']:.0f} s)")
 
     t = time.perf_counter()
-    if stage and not kernels_cached():
-        stage("estimate: compiling the filter kernels (first run only, 15-30 s)")
+    if compiling:
+        if stage and background_running():
+            stage("estimate: the filter kernels are still compiling (first run only; begun "
+                  "with the simulation)")
+        wait_for_background()
     result = estimate(sim.log, setup=setup, smooth=True)
     result.write(files["estimate"])
     timings["estimate"] = time.perf_counter() - t

@@ -91,7 +91,68 @@ def test_estimate_cli_says_it_compiles_on_a_first_run(monkeypatch, tmp_path):
     from kitewind.data_formats.example import example_log_path
 
     monkeypatch.setattr(_compile, "kernels_cached", lambda: False)
+    started = []
+    monkeypatch.setattr(_compile, "compile_in_background", lambda **kw: started.append(kw))
     out = tmp_path / "est.parquet"
     result = CliRunner().invoke(app, ["estimate", str(example_log_path()), "-o", str(out)])
     assert result.exit_code == 0, result.output
     assert "compiling kernels, first run only" in result.stderr
+    assert started == [{}]  # and hands the kernels to a second process
+
+
+def test_kernel_types_are_the_ones_the_estimator_compiles():
+    # the background process compiles KERNEL_TYPES; if the estimator passed other types,
+    # it would compile them again itself and the first run would gain nothing
+    import warnings
+
+    from kitewind.data_formats import read_log
+    from kitewind.data_formats.example import example_log_path
+    from kitewind.estimation import estimate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        estimate(read_log(example_log_path()), setup="ground")
+    for name, arg_types in _compile.KERNEL_TYPES.items():
+        assert (name, arg_types) in _compile._DISPATCHERS, name
+
+
+def test_compile_in_background_fills_the_disk_cache(tmp_path):
+    # the second process writes both kernels to numba's cache, where a new process finds them
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    check = "from kitewind.estimation import _compile; print(_compile.kernels_cached())"
+
+    def cached() -> str:
+        return subprocess.run([sys.executable, "-c", check], env=env, capture_output=True,
+                              text=True, check=True).stdout.strip()
+
+    assert cached() == "False"
+    code = ("from kitewind.estimation import _compile; "
+            "print(_compile.compile_in_background()); _compile.wait_for_background()")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True, timeout=600).stdout.strip()
+    assert out == "True"
+    assert cached() == "True"
+
+
+def test_wait_for_background_waits_and_forgets(monkeypatch):
+    class Proc:
+        waited = 0
+
+        def poll(self):
+            return None if not self.waited else 0
+
+        def wait(self):
+            self.waited += 1
+
+    proc = Proc()
+    monkeypatch.setattr(_compile, "_BACKGROUND", [proc])
+    assert _compile.background_running()
+    _compile.wait_for_background()
+    assert proc.waited == 1 and not _compile._BACKGROUND and not _compile.background_running()
+    # with a cache in place nothing is started
+    monkeypatch.setattr(_compile, "kernels_cached", lambda: True)
+    assert _compile.compile_in_background() is False and not _compile._BACKGROUND
