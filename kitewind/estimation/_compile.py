@@ -3,8 +3,8 @@
 On the first run after an install the kernels compile (15-30 s). The command line can hand
 that to a second process (:func:`compile_in_background`) while it reads the log and the model
 compiles here: the kernels are typed on the model contract, not on the model, so the two
-compile independently, and :func:`_get` waits for the other process before it looks at the
-disk cache.
+compile independently, and :func:`_get` waits for the other process before it looks for one
+of that process's kernels in the disk cache.
 """
 
 from __future__ import annotations
@@ -84,7 +84,8 @@ def _get(name: str, first: tuple[Any, ...], args: tuple[Any, ...]) -> Any:
     key = (name, arg_types)
     disp = _DISPATCHERS.get(key)
     if disp is None:
-        wait_for_background()  # it may be writing this kernel to the disk cache
+        if KERNEL_TYPES.get(name) == arg_types:
+            wait_for_background()  # it may be writing this kernel to the disk cache
         disp = _compile_kernel(name, arg_types)
         _DISPATCHERS[key] = disp
     return disp
@@ -183,13 +184,14 @@ def compile_in_background(*, model: bool = False, setup: str = "ground") -> bool
 
     Returns whether a process was started. The filter and smoother kernels compile there
     (for :data:`KERNEL_TYPES`) while this process goes on (reading the log, compiling the
-    model on its first use); the first kernel call here waits for it and then loads the
-    kernels from the cache. With ``model=True`` the process also runs a short estimate of
-    the embedded example log in ``setup`` (``airborne`` for ``gps``: the log has no GPS),
-    which compiles the model functions and everything
-    else the estimator calls (for a caller that is busy with other work meanwhile: the demo
-    simulates). A process that fails costs nothing but its time: this one then compiles
-    what it needs itself.
+    model on its first use); the first call here of a kernel of those types waits for it
+    and then loads the kernel from the cache (other types, such as the float32 storage of
+    long logs, compile here without waiting). With ``model=True`` the process also runs a
+    short estimate of the embedded example log in ``setup`` (``airborne`` for ``gps``: the
+    log has no GPS), which compiles the model functions and everything else the estimator
+    calls (for a caller that is busy with other work meanwhile: the demo simulates). A
+    process that fails costs nothing but its time: this one then compiles what it needs
+    itself.
     """
     import os
     import subprocess

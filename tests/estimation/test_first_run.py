@@ -156,3 +156,21 @@ def test_wait_for_background_waits_and_forgets(monkeypatch):
     # with a cache in place nothing is started
     monkeypatch.setattr(_compile, "kernels_cached", lambda: True)
     assert _compile.compile_in_background() is False and not _compile._BACKGROUND
+
+
+def test_only_the_background_kernels_wait_for_it(monkeypatch):
+    # a kernel of other types (the float32 storage of long logs) compiles without waiting
+    # for a background process that does not compile it
+    import numpy as np
+
+    waits, built = [], []
+    monkeypatch.setattr(_compile, "wait_for_background", lambda: waits.append(1))
+    monkeypatch.setattr(_compile, "_compile_kernel", lambda name, t: built.append(t) or name)
+    monkeypatch.setattr(_compile, "_DISPATCHERS", {})
+    a1, a2, a3 = np.zeros(1), np.zeros((1, 1)), np.zeros((1, 1, 1))
+    args = [0, 0, 0, a2, 0.0, 0.0, 0.0, a2, a3, a3, a2, a1, a2, a2, a2, np.zeros(1, np.int64)]
+    assert _compile._get("smooth_segment", (), tuple(args)) == "smooth_segment"
+    assert waits == [1] and built == [_compile.KERNEL_TYPES["smooth_segment"]]
+    args[12] = args[13] = np.zeros((1, 1), np.float32)  # the smoothed outputs in float32
+    _compile._get("smooth_segment", (), tuple(args))
+    assert waits == [1] and len(built) == 2
