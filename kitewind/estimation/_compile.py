@@ -227,12 +227,20 @@ def background_running() -> bool:
     return any(proc.poll() is None for proc in _BACKGROUND)
 
 
-def wait_for_background() -> None:
-    """Wait for the process of :func:`compile_in_background`, if one runs."""
+def wait_for_background(timeout: float = 600.0) -> None:
+    """Wait for the process of :func:`compile_in_background`, if one runs.
+
+    A process still running after ``timeout`` seconds is stopped (this process then
+    compiles what it needs itself). [s]
+    """
+    import subprocess
+
     while _BACKGROUND:
         proc = _BACKGROUND.pop()
         try:
-            proc.wait()
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
         except KeyboardInterrupt:
             proc.kill()
             raise

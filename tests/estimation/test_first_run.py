@@ -145,14 +145,28 @@ def test_wait_for_background_waits_and_forgets(monkeypatch):
         def poll(self):
             return None if not self.waited else 0
 
-        def wait(self):
+        killed = False
+
+        def wait(self, timeout=None):
             self.waited += 1
+            if timeout is not None and timeout < 1:
+                import subprocess
+
+                raise subprocess.TimeoutExpired("compile", timeout)
+
+        def kill(self):
+            self.killed = True
 
     proc = Proc()
     monkeypatch.setattr(_compile, "_BACKGROUND", [proc])
     assert _compile.background_running()
     _compile.wait_for_background()
     assert proc.waited == 1 and not _compile._BACKGROUND and not _compile.background_running()
+    # one that hangs is stopped after the timeout
+    hung = Proc()
+    monkeypatch.setattr(_compile, "_BACKGROUND", [hung])
+    _compile.wait_for_background(timeout=0.1)
+    assert hung.killed and not _compile._BACKGROUND
     # with a cache in place nothing is started
     monkeypatch.setattr(_compile, "kernels_cached", lambda: True)
     assert _compile.compile_in_background() is False and not _compile._BACKGROUND
