@@ -141,11 +141,10 @@ def test_compile_in_background_fills_the_disk_cache(tmp_path):
 def test_wait_for_background_waits_and_forgets(monkeypatch):
     class Proc:
         waited = 0
+        killed = False
 
         def poll(self):
             return None if not self.waited else 0
-
-        killed = False
 
         def wait(self, timeout=None):
             self.waited += 1
