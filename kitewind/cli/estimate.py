@@ -107,13 +107,15 @@ def command(
             raise unknown_file_error(log)
     from ..estimation._compile import compile_in_background, kernels_cached
 
-    if not kernels_cached():
-        # the kernels compile in a second process while the log is read and the model
-        # compiles here (docs/performance.md)
-        typer.echo("compiling kernels, first run only (15-30 s)", err=True)
+    # the kernels compile in a second process while the log is read and the model compiles
+    # here (docs/performance.md); said once the log has read (a bad log is one error line)
+    compiling = not kernels_cached()
+    if compiling:
         compile_in_background()
     flight = read_log(log, format=log_format)
     sys_obj = load_system(system) if system else None
+    if compiling:
+        typer.echo("compiling kernels, first run only (15-30 s)", err=True)
     # hand the log over without keeping a reference here: estimate() lets go of its
     # streams before the filter runs (a 10-hour, 100 Hz day: peak RSS 3.42 -> 2.93 GB,
     # docs/performance.md)

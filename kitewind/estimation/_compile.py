@@ -193,7 +193,6 @@ def compile_in_background(*, model: bool = False, setup: str = "ground") -> bool
     process that fails costs nothing but its time: this one then compiles what it needs
     itself.
     """
-    import os
     import subprocess
     import sys
 
@@ -203,8 +202,7 @@ def compile_in_background(*, model: bool = False, setup: str = "ground") -> bool
             f"_compile_main(model={bool(model)}, setup={setup!r})")
     try:
         proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=dict(os.environ))
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     except OSError:
         return False
     _BACKGROUND.append(proc)
