@@ -88,3 +88,47 @@ def test_profile_of_an_estimate_without_profile_states_is_a_clear_error(tmp_path
 def test_bad_heights_are_a_clear_error(sheared):
     out = CliRunner().invoke(app, ["profile", str(sheared[2]), "--heights", "100,abc"])
     assert out.exit_code != 0 and "--heights" in out.output
+
+
+@pytest.fixture(scope="module")
+def calibration_pairs(sheared):
+    """Ten-minute profile errors against the simulator's turbulence-free profile and the
+    profile's standard deviations, pooled over three flights (seeds 1-3, gps setup), at
+    every 20 m inside each window's swept range."""
+    from kitewind.estimation import estimate
+    from kitewind.reports.profile import profile_windows
+    from kitewind.simulation.api import simulate
+
+    flights = [(sheared[0], sheared[1])]
+    for seed in (2, 3):
+        sim = simulate("steady", fidelity="point", duration=1800.0, seed=seed, wind_speed=8.0,
+                       shear_exponent=ALPHA, veer=math.radians(VEER_DEG_PER_100M) / 100.0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            flights.append((sim, estimate(sim.log, setup="gps", wind_profile="power")))
+    errors, stds = [], []
+    for sim, result in flights:
+        truth = sim.truth[sim.truth["height"] > 20.0]
+        z = truth["height"].to_numpy()
+        # the simulated mean wind is the power law through 8 m/s at 100 m (checked here)
+        implied = truth["wind_speed_mean"].to_numpy() / (z / 100.0) ** ALPHA
+        np.testing.assert_allclose(implied, 8.0, rtol=1e-3)
+        prof = profile_windows(result.to_frame(), result.summary)
+        prof = prof[prof["in_swept_range"]]
+        errors += list(prof["wind_speed"] - 8.0 * (prof["height"] / 100.0) ** ALPHA)
+        stds += list(prof["wind_speed_std"])
+    return np.array(errors), np.array(stds)
+
+
+def test_profile_band_is_calibrated(calibration_pairs):
+    """The ±1σ band of the ten-minute profile holds about 68 % of the errors against the
+    filter's own target (the turbulence-free profile) on the estimator's own model: neither
+    overconfident (the errors' RMS in σ well above 1) nor empty (far below). The lidar adds
+    its own sampling of the turbulence (docs/validation.md, the pooled coverage)."""
+    errors, stds = calibration_pairs
+    assert len(errors) >= 20
+    assert (stds > 0).all()
+    score = np.sqrt(np.mean((errors / stds) ** 2))
+    coverage = np.mean(np.abs(errors) <= stds)
+    assert 0.5 < score < 1.5, (score, coverage)
+    assert 0.5 < coverage < 0.95, (score, coverage)
