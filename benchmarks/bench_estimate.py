@@ -64,12 +64,12 @@ class KernelClock:
         setattr(module, name, timed)
 
     def _filter(self, args, seconds) -> None:
-        k0, k1 = int(args[22]), int(args[23])  # fx, hx, fxi, hxi, x, S, u, z, ... k0, k1
+        k0, k1 = int(args[23]), int(args[24])  # fx, hx, fxi, hxi, x, S, u, z, ... k0, k1
         self.filter_s += seconds
         self.filter_steps += k1 - k0
         if self.main is None or k1 - k0 > self.main[1] - self.main[0]:
             self.main = (k0, k1, tuple(a.copy() if isinstance(a, np.ndarray) else a
-                                       for a in args[:17]))
+                                       for a in args[:18]))
 
     def _smooth(self, args, seconds) -> None:
         self.smoother_s += seconds

@@ -246,13 +246,16 @@ def wrap_angle(a: float) -> float:  # pragma: no cover
 
 @njit(cache=True, fastmath=FASTMATH)
 def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, noise_from,
-                       offset_from, gamma, wm, c, gate, X, Z, A1, A2, v, idx, nu, dzb, rej,
-                       acc, stats):  # pragma: no cover
+                       offset_from, noise_scale_from, gamma, wm, c, gate, X, Z, A1, A2, v, idx,
+                       nu, dzb, rej, acc, stats):  # pragma: no cover
     """One downdate-free square-root measurement update, in place on ``x`` and ``S``.
 
     ``noise_from[j] >= 0`` names an auxiliary output of ``hx`` whose value at the mean
     sigma point is a model standard deviation of channel ``j`` (added in quadrature to
     ``Rs[j]``): a measurement model can say where it is less sure of itself.
+    ``noise_scale_from[j] >= 0`` names an auxiliary output whose value at the mean sigma
+    point multiplies ``Rs[j]`` (a sensor whose noise follows its own gain, in the units of
+    its reading: a pitot whose scale is a state).
     ``offset_from[j] >= 0`` names an auxiliary output whose value at the mean sigma point
     is added to channel ``j`` of every sigma point: a correction evaluated once, at the
     prior mean, which the update therefore does not learn from.
@@ -308,6 +311,11 @@ def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, noise_from
                 sq += d * d
         dbar = wm * sm
         r_j = Rs[j]
+        js = noise_scale_from[j]
+        if js >= 0:
+            f = Z[0, js]
+            if f == f and f > 0.0:  # not NaN
+                r_j *= f
         jn = noise_from[j]
         if jn >= 0:
             extra = Z[0, jn]
@@ -461,7 +469,7 @@ def clamp(x, xmin, xmax):  # pragma: no cover
 
 
 def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, noise_from,
-                 offset_from, gamma, wm, c,
+                 offset_from, noise_scale_from, gamma, wm, c,
                  gate, xmin, xmax, fx_off, k0, k1, n_total, out_off, out_x, out_std, out_nis,
                  out_dof, rej, acc, stats, ck_every, ck_x, ck_S, seg_xf, seg_Sf, seg_Xp,
                  seg_xpr):  # pragma: no cover
@@ -501,7 +509,7 @@ def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, n
                 for b in range(n):
                     ck_S[q, a, b] = S[a, b]
         nis, dof = measurement_update(hx, hxi, use_into, x, S, u[k], z[k], p, Rs, angle,
-                                      noise_from, offset_from, gamma,
+                                      noise_from, offset_from, noise_scale_from, gamma,
                                       wm, c, gate,
                                       X, Z, A1, A2, v, idx, nu, dzb, rej, acc, stats)
         clamp(x, xmin, xmax)

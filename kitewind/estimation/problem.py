@@ -64,6 +64,8 @@ class FilterProblem:
         Model-std outputs added to each channel's noise (``-1``: none).
     offset_from : ndarray of int, shape (NZ,)
         Frozen corrections added to each channel at the prior mean (``-1``: none).
+    noise_scale_from : ndarray of int, shape (NZ,)
+        Factors on each channel's sensor noise from the model (``-1``: none).
     used : tuple of str
         Channels that are measurements (inputs excluded).
     as_inputs : tuple of str
@@ -81,6 +83,7 @@ class FilterProblem:
     x_max: np.ndarray
     noise_from: np.ndarray
     offset_from: np.ndarray
+    noise_scale_from: np.ndarray
     dt: float
     mode: str
     used: tuple[str, ...]
@@ -96,7 +99,7 @@ class FilterProblem:
         return dict(u=self.u, z=self.z, Qs=self.Qs, Rs=self.Rs, p=self.p, dt=self.dt,
                     angle_mask=self.angle_mask, alpha=alpha, beta=beta, kappa=kappa,
                     x_min=self.x_min, x_max=self.x_max, noise_from=self.noise_from,
-                    offset_from=self.offset_from,
+                    offset_from=self.offset_from, noise_scale_from=self.noise_scale_from,
                     **MODEL_FUNCTIONS)
 
     def head(self, n: int) -> FilterProblem:
@@ -262,5 +265,6 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
                          Rs=tuning.measurement_std(), angle_mask=spec.ANGLE_MASK.copy(),
                          x_min=x_min, x_max=x_max, noise_from=spec.NOISE_FROM.copy(),
                          offset_from=offset_from,
+                         noise_scale_from=spec.NOISE_SCALE_FROM.copy(),
                          dt=timeline.dt, mode=mode, used=used,
                          as_inputs=as_inputs)

@@ -99,13 +99,15 @@ def run_smoother(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any,
                  fx_next_input: bool = False, fx_into: Any = None,
                  hx_into: Any = None, return_filter: bool = True,
                  gate_mode: str = "reject", noise_from: Any = None,
-                 offset_from: Any = None, cache_bytes: int = 0) -> SmootherResult:
+                 offset_from: Any = None, noise_scale_from: Any = None,
+                 cache_bytes: int = 0) -> SmootherResult:
     """Run the square-root UKF forward and the unscented RTS smoother backward.
 
     Parameters
     ----------
     fx, hx, x0, S0, u, z, Qs, Rs, p, dt, angle_mask, alpha, beta, kappa, gate_probability, \
-x_min, x_max, fx_next_input, fx_into, hx_into, gate_mode, noise_from, offset_from
+x_min, x_max, fx_next_input, fx_into, hx_into, gate_mode, noise_from, offset_from, \
+noise_scale_from
         As for :func:`kitewind.estimation.srukf.run_filter`.
     progress : callable, optional
         ``progress(done, total)`` with ``total = 2 N`` (forward pass, then the backward pass
@@ -151,7 +153,8 @@ x_min, x_max, fx_next_input, fx_into, hx_into, gate_mode, noise_from, offset_fro
                     angle_mask=angle_mask, alpha=alpha, beta=beta, kappa=kappa,
                     gate_probability=gate_probability, x_min=x_min, x_max=x_max,
                     fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into,
-                    gate_mode=gate_mode, noise_from=noise_from, offset_from=offset_from)
+                    gate_mode=gate_mode, noise_from=noise_from, offset_from=offset_from,
+                    noise_scale_from=noise_scale_from)
     dtype = _check_dtype(dtype)
     if int(checkpoint_every) < 1:
         raise ConfigurationError(f"checkpoint_every must be >= 1, got {checkpoint_every}")

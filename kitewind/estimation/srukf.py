@@ -151,6 +151,7 @@ class _Problem:
     angle: np.ndarray
     noise_from: np.ndarray
     offset_from: np.ndarray
+    noise_scale_from: np.ndarray
     weights: SigmaWeights
     gate: float
     xmin: np.ndarray
@@ -171,7 +172,8 @@ class _Problem:
     def kernel_head(self) -> tuple[Any, ...]:
         w = self.weights
         return (self.u, self.z, self.Qs, self.Rs, self.p, self.dt, self.angle, self.noise_from,
-                self.offset_from, w.gamma, w.wm, w.c, self.gate, self.xmin, self.xmax,
+                self.offset_from, self.noise_scale_from, w.gamma, w.wm, w.c, self.gate,
+                self.xmin, self.xmax,
                 self.fx_off)
 
 
@@ -191,7 +193,8 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
              gate_probability: float | None, x_min: Any, x_max: Any,
              fx_next_input: bool = False, fx_into: Any = None,
              hx_into: Any = None, gate_mode: str = "reject",
-             noise_from: Any = None, offset_from: Any = None) -> _Problem:
+             noise_from: Any = None, offset_from: Any = None,
+             noise_scale_from: Any = None) -> _Problem:
     check_model_function(fx, "fx")
     check_model_function(hx, "hx")
     if (fx_into is None) != (hx_into is None):
@@ -244,6 +247,7 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
 
     nf = aux_index(noise_from, "noise_from")
     of = aux_index(offset_from, "offset_from")
+    nsf = aux_index(noise_scale_from, "noise_scale_from")
     weights = merwe_weights(n, alpha=alpha, beta=beta, kappa=kappa)
     if gate_probability is None:
         gate = np.inf
@@ -286,6 +290,7 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
     return _Problem(fx=fx, hx=hx, fx_into=fx_into, hx_into=hx_into,
                     x0=np.clip(x0a, xmin, xmax), S0=S0a, u=ua, z=za, Qs=Qsa, Rs=Rsa, p=pa,
                     dt=float(dt), angle=angle, noise_from=nf, offset_from=of,
+                    noise_scale_from=nsf,
                     weights=weights, gate=gate, xmin=xmin,
                     xmax=xmax, fx_off=1 if fx_next_input else 0)
 
@@ -304,7 +309,7 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
                sink: BlockSink | None = None, fx_next_input: bool = False,
                fx_into: Any = None, hx_into: Any = None,
                gate_mode: str = "reject", noise_from: Any = None,
-               offset_from: Any = None) -> FilterResult:
+               offset_from: Any = None, noise_scale_from: Any = None) -> FilterResult:
     """Run the square-root unscented Kalman filter over a whole log.
 
     Parameters
@@ -371,6 +376,10 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
     offset_from : array_like of int, shape (m,), optional
         Frozen corrections: ``offset_from[j] = i >= 0`` adds ``hx(x̄)[i]`` (evaluated at the
         mean sigma point) to channel ``j`` of every sigma point; ``-1`` for none.
+    noise_scale_from : array_like of int, shape (m,), optional
+        Sensor noise that follows a state: ``noise_scale_from[j] = i >= 0`` multiplies
+        ``Rs[j]`` by ``hx(x̄)[i]`` (at the mean sigma point; ignored unless positive);
+        ``-1`` for none.
 
     Returns
     -------
@@ -387,7 +396,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
                     angle_mask=angle_mask, alpha=alpha, beta=beta, kappa=kappa,
                     gate_probability=gate_probability, x_min=x_min, x_max=x_max,
                     fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into,
-                    gate_mode=gate_mode, noise_from=noise_from, offset_from=offset_from)
+                    gate_mode=gate_mode, noise_from=noise_from, offset_from=offset_from,
+                    noise_scale_from=noise_scale_from)
     dtype = _check_dtype(dtype)
     N, n, m = prob.n_steps, prob.n, prob.z.shape[1]
     chunk = max(int(chunk), 1)

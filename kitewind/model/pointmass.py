@@ -153,12 +153,14 @@ power zone, or an estimate whose velocity is badly off) it reaches 10-80 1/s on 
 to several m/s can be carried off by it. The point-mass simulator's flights stay out of it
 (theta >= 45 deg 99 % of the time at 6 m/s, never below 30 deg).
 
-``hx`` gives ``NZ = 15`` measurements, order fixed (``MEASUREMENT_NAMES``): tether length
-``|x|``, elevation ``asin(z/|x|)``, azimuth ``atan2(y, x)``, tether force ``lambda`` (the
-model tension at the drum; tether weight and drag enter only through their lumped share at the
-kite, there is no separate along-line correction), acceleration (``a`` from the state,
-kinematic, ground frame), airspeed squared ``|w - v|^2``, GPS position ``x``, GPS velocity
-``v``, and, appended as the 15th, the reel-out speed ``r . v``. ``ANGLE_MASK`` marks the
+``hx`` gives ``NZ`` outputs, order fixed (``MEASUREMENT_NAMES``, from
+:mod:`kitewind.model.spec`): tether length, elevation and azimuth at the ground, tether force
+at the ground, acceleration (``a`` from the state, kinematic, ground frame), the pitot's
+reading squared ``(scale |w - v|)^2`` at its place, GPS position ``x``, GPS velocity ``v``,
+the reel-out speed ``r . v``, then auxiliary outputs that are never measured: the line
+model's standard deviations and turns of the ground angles, the ground force's model
+standard deviation, and the factor on the pitot's noise (``scale^2``: the filter multiplies
+the pitot's sensor noise by it, ``spec.NOISE_SCALE_FROM``). ``ANGLE_MASK`` marks the
 elevation and azimuth, whose residuals must be wrapped.
 """
 
@@ -186,6 +188,7 @@ __all__ = [
     "Z_ACCELERATION", "Z_AIRSPEED_SQUARED", "Z_AZIMUTH", "Z_ELEVATION", "Z_FORCE",
     "Z_GPS_POSITION", "Z_GPS_VELOCITY", "Z_LENGTH", "Z_REELOUT_SPEED", "Z_ELEVATION_MODEL_STD",
     "Z_AZIMUTH_MODEL_STD", "Z_ELEVATION_SAG", "Z_AZIMUTH_SAG", "Z_FORCE_MODEL_STD",
+    "Z_AIRSPEED_NOISE_SCALE",
     "AerodynamicForces", "aerodynamic_force", "fx", "fx_hx_into", "fx_into", "hx",
     "hx_into",
     "input_vector", "line_turn", "kite_acceleration", "model_acceleration", "pack_parameters",
@@ -300,6 +303,7 @@ Z_REELOUT_SPEED = _spec.Z_REELOUT_SPEED
 Z_ELEVATION_MODEL_STD = _spec.Z_ELEVATION_MODEL_STD
 Z_AZIMUTH_MODEL_STD = _spec.Z_AZIMUTH_MODEL_STD
 Z_FORCE_MODEL_STD = _spec.Z_FORCE_MODEL_STD
+Z_AIRSPEED_NOISE_SCALE = _spec.Z_AIRSPEED_NOISE_SCALE
 Z_ELEVATION_SAG = _spec.Z_ELEVATION_SAG
 Z_AZIMUTH_SAG = _spec.Z_AZIMUTH_SAG
 NZ = _spec.NZ
@@ -910,6 +914,12 @@ def _write_measurements(q, u, lam, va2, p, out):
     # a fraction of the weight the line carries: the kite, its control unit and the line
     out[Z_FORCE_MODEL_STD] = p[P_FORCE_MODEL_ERROR] * p[P_GRAVITY] * (
         p[P_KITE_MASS] + p[P_TETHER_MU] * r)
+    # the pitot's noise follows its scale: its reading's fluctuations are the flow's at the
+    # probe (turbulence, the wing's motion, the model's own error there), so in the units of
+    # the squared reading they scale with scale^2, like the reading itself. With the noise
+    # fixed in reading units a pitot that reads low would count for less than one reading
+    # high, and the wind would follow the pitot's calibration.
+    out[Z_AIRSPEED_NOISE_SCALE] = scale * scale
     return out
 
 

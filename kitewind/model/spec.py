@@ -98,6 +98,9 @@ class ChannelSpec:
         For an auxiliary output: the channel it corrects additively, evaluated once at the
         prior mean and applied to every sigma point (a correction the filter does not
         learn from).
+    noise_scale_of : str
+        For an auxiliary output: the channel whose sensor noise it multiplies (evaluated at
+        the prior mean): a sensor whose noise, in the units of its reading, follows a state.
     """
 
     name: str
@@ -110,6 +113,7 @@ class ChannelSpec:
     description: str = ""
     noise_of: str = ""
     offset_of: str = ""
+    noise_scale_of: str = ""
 
 
 _G = ("ground", "airborne", "gps")
@@ -235,6 +239,11 @@ CHANNELS: tuple[ChannelSpec, ...] = (
     # weight the line carries), never measured
     ChannelSpec("tether_force_model_std", "N", "", "identity", False, "", (),
                 "model standard deviation of the ground force", noise_of="tether_force"),
+    # auxiliary output: the pitot's noise follows its scale (the reading's fluctuations are
+    # the flow's at the probe, in the reading's units), never measured
+    ChannelSpec("airspeed_squared_noise_scale", "-", "", "identity", False, "", (),
+                "factor on the pitot's noise: the scale squared",
+                noise_scale_of="airspeed_squared"),
 )
 
 #: Channel names in measurement-vector order.
@@ -301,15 +310,20 @@ Z_AZIMUTH_MODEL_STD = channel_index("tether_azimuth_model_std")
 Z_ELEVATION_SAG = channel_index("tether_elevation_sag")
 Z_AZIMUTH_SAG = channel_index("tether_azimuth_sag")
 Z_FORCE_MODEL_STD = channel_index("tether_force_model_std")
+Z_AIRSPEED_NOISE_SCALE = channel_index("airspeed_squared_noise_scale")
 #: ``noise_from`` of the filter: channel -> index of its model-std output, -1 for none.
 NOISE_FROM = np.full(len(CHANNELS), -1, dtype=np.int64)
 #: ``offset_from`` of the filter: channel -> index of its frozen additive correction.
 OFFSET_FROM = np.full(len(CHANNELS), -1, dtype=np.int64)
+#: ``noise_scale_from`` of the filter: channel -> index of its noise factor, -1 for none.
+NOISE_SCALE_FROM = np.full(len(CHANNELS), -1, dtype=np.int64)
 for _i, _c in enumerate(CHANNELS):
     if _c.noise_of:
         NOISE_FROM[channel_index(_c.noise_of)] = _i
     if _c.offset_of:
         OFFSET_FROM[channel_index(_c.offset_of)] = _i
+    if _c.noise_scale_of:
+        NOISE_SCALE_FROM[channel_index(_c.noise_scale_of)] = _i
 
 #: Channels whose residuals wrap.
 ANGLE_MASK = np.array([c.angle for c in CHANNELS], dtype=np.bool_)

@@ -402,3 +402,40 @@ def test_allocation_free_model_variant_gives_identical_results():
     with pytest.raises(ConfigurationError):  # inconsistent pair
         run_filter(lin_fx, lin_hx, **srukf_kwargs(lin_problem(N=5)), fx_into=pend_fx_into,
                    hx_into=pend_hx_into)
+
+
+@nb.njit(cache=True)
+def lin_hx_noise_factor(x, u, p):
+    out = np.empty(4)
+    out[0] = x[0]
+    out[1] = x[1]
+    out[2] = x[0] + 0.5 * x[3]
+    out[3] = p[0]  # auxiliary: a factor on channel 1's noise
+    return out
+
+
+@pytest.mark.parametrize("factor", [2.5, 0.4])
+def test_noise_scale_from_multiplies_the_sensor_noise(factor):
+    """An auxiliary output named by ``noise_scale_from`` scales that channel's noise: the
+    same filter as one given the scaled noise directly; a NaN or non-positive factor is
+    ignored."""
+    pr = lin_problem()
+    kw = srukf_kwargs(pr)
+    kw["z"] = np.column_stack([pr["z"], np.full(len(pr["z"]), np.nan)])
+    rs = np.append(pr["R"], 0.0)
+    scaled = run_filter(lin_fx, lin_hx_noise_factor, **{**kw, "Rs": rs, "p": np.array([factor])},
+                        noise_scale_from=[-1, 3, -1, -1], gate_probability=None)
+    direct = run_filter(lin_fx, lin_hx_noise_factor,
+                        **{**kw, "Rs": rs * np.array([1.0, factor, 1.0, 1.0]),
+                           "p": np.array([factor])}, gate_probability=None)
+    np.testing.assert_array_equal(scaled.x, direct.x)
+    np.testing.assert_array_equal(scaled.std, direct.std)
+    np.testing.assert_array_equal(scaled.nis, direct.nis)
+    plain = run_filter(lin_fx, lin_hx_noise_factor, **{**kw, "Rs": rs, "p": np.array([factor])},
+                       gate_probability=None)
+    assert not np.array_equal(scaled.std, plain.std)
+    for bad in (np.nan, 0.0, -1.0):
+        ignored = run_filter(lin_fx, lin_hx_noise_factor,
+                             **{**kw, "Rs": rs, "p": np.array([bad])},
+                             noise_scale_from=[-1, 3, -1, -1], gate_probability=None)
+        np.testing.assert_array_equal(ignored.x, plain.x)

@@ -604,6 +604,27 @@ def test_force_model_std_is_a_share_of_the_weight_the_line_carries():
         pack_parameters(system, force_model_error=-0.1)
 
 
+def test_pitot_noise_follows_its_scale():
+    # the auxiliary output named by the filter's noise_scale_from for the pitot is the
+    # scale squared (1 without the state), and the squared reading scales with it
+    from kitewind.model import pointmass as pm
+    from kitewind.model import spec
+
+    assert spec.NOISE_SCALE_FROM[spec.Z_AIRSPEED_SQUARED] == pm.Z_AIRSPEED_NOISE_SCALE
+    assert (np.delete(spec.NOISE_SCALE_FROM, spec.Z_AIRSPEED_SQUARED) == -1).all()
+    x, v, w = _flying_state()
+    core = state_vector(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3)
+    u = input_vector(steering=0.1, length=float(np.linalg.norm(x)), reelout_speed=2.0)
+    assert hx(core, u, pack_parameters(SYSTEM))[pm.Z_AIRSPEED_NOISE_SCALE] == 1.0
+    layout = spec.Layout(("airspeed_scale",))
+    p = pack_parameters(SYSTEM, layout=layout)
+    one = hx(np.concatenate([core, [1.0]]), u, p)
+    low = hx(np.concatenate([core, [0.75]]), u, p)
+    assert low[pm.Z_AIRSPEED_NOISE_SCALE] == pytest.approx(0.5625, rel=1e-15)
+    assert low[Z_AIRSPEED_SQUARED] == pytest.approx(0.5625 * one[Z_AIRSPEED_SQUARED],
+                                                    rel=1e-12)
+
+
 def test_radial_speed_offset_adds_to_the_drum_speed_and_relaxes():
     from kitewind.model import RADIAL_SPEED_TIME, spec  # noqa: PLC0415
 
