@@ -71,9 +71,9 @@ def _flying_state():
 
 
 def test_layout_constants():
-    # 15 measurement channels, 4 auxiliary outputs of the line model and the ground force's
-    # model standard deviation
-    assert NX == 14 and len(STATE_NAMES) == NX and NZ == len(MEASUREMENT_NAMES) == 20
+    # 15 measurement channels, 4 auxiliary outputs of the line model, the ground force's
+    # model standard deviation and the factor on the pitot's noise
+    assert NX == 14 and len(STATE_NAMES) == NX and NZ == len(MEASUREMENT_NAMES) == 21
     assert NU == 11
     assert [STATE_NAMES[i] for i in range(NX)][IW] == ["wind_x", "wind_y"]
     assert STATE_NAMES[ICL] == "c_L" and STATE_NAMES[ICD] == "c_D" and STATE_NAMES[ICU] == "c_u"
