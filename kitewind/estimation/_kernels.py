@@ -314,7 +314,7 @@ def measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle, noise_from
         js = noise_scale_from[j]
         if js >= 0:
             f = Z[0, js]
-            if f == f and f > 0.0:  # not NaN
+            if f > 0.0:  # False for NaN too
                 r_j *= f
         jn = noise_from[j]
         if jn >= 0:

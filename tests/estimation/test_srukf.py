@@ -407,9 +407,7 @@ def test_allocation_free_model_variant_gives_identical_results():
 @nb.njit(cache=True)
 def lin_hx_noise_factor(x, u, p):
     out = np.empty(4)
-    out[0] = x[0]
-    out[1] = x[1]
-    out[2] = x[0] + 0.5 * x[3]
+    out[:3] = lin_hx(x, u, p)
     out[3] = p[0]  # auxiliary: a factor on channel 1's noise
     return out
 
