@@ -6,14 +6,15 @@ to the kite height with a power law, exponent stated), and a **pitot-GPS circle 
 ten-minute window: the wind ``w`` and pitot scale ``k`` that best explain
 ``|v_gps - w| = pitot / k`` over the window's figure-eights (linear least squares in
 ``|v|^2 = pitot^2 / k^2 + 2 w.v + c``, horizontal wind; it uses no kite model, so it is
-independent of the estimator's physics, but it assumes one wind over the swept heights).
+independent of the estimator's physics, but it assumes one wind over the swept heights;
+the GPS velocity's offset from the GPS track is subtracted first, as the estimator does).
 Writes numbers to stdout (JSON) and a figure to docs/figures/kitepower_validation.png.
 
 Usage::
 
     python docs/scripts/validate_kitepower.py [--data ../shared/data/kitepower-2019-10-08]
         [--setups ground gps] [--alpha 0.14] [--options '{"wind_profile": "power"}']
-        [--figure PATH]
+        [--figure PATH] [--raw-circle-fit]
 """
 
 from __future__ import annotations
@@ -27,20 +28,27 @@ import numpy as np
 import pandas as pd
 
 from kitewind.data_formats import read_log
+from kitewind.data_formats.timeline import build_timeline
 from kitewind.estimation import estimate
 from kitewind.estimation.evaluation import vector_mean_direction, wrap_degrees
+from kitewind.estimation.gps_velocity import velocity_bias
 from kitewind.estimation.results import wind_direction_from
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def circle_fit(log, start, end) -> dict:
-    """Pitot-GPS circle fit over [start, end): wind speed, direction (FROM) and pitot scale."""
+def circle_fit(log, start, end, velocity_offset=(0.0, 0.0, 0.0)) -> dict:
+    """Pitot-GPS circle fit over [start, end): wind speed, direction (FROM) and pitot scale.
+
+    ``velocity_offset`` [m/s] is subtracted from the GPS velocity first (what it reads more
+    than the GPS track, :func:`kitewind.estimation.gps_velocity.velocity_bias`).
+    """
     g = log.streams["gps"]
     g = g[(g.index >= start) & (g.index < end)]
     pitot = log.streams["airspeed"]["airspeed"]
     m = pitot.reindex(g.index, method="nearest", tolerance=pd.Timedelta("60ms")).to_numpy()
-    v = g[["gps_velocity_x", "gps_velocity_y", "gps_velocity_z"]].to_numpy()
+    v = (g[["gps_velocity_x", "gps_velocity_y", "gps_velocity_z"]].to_numpy()
+         - np.asarray(velocity_offset))
     ok = np.isfinite(m) & np.isfinite(v).all(axis=1) & (m > 8.0)
     if ok.sum() < 300:
         return {"fit_speed": np.nan, "fit_direction": np.nan, "fit_scale": np.nan}
@@ -54,7 +62,8 @@ def circle_fit(log, start, end) -> dict:
             "fit_scale": float(1.0 / np.sqrt(theta[0])) if theta[0] > 0 else np.nan}
 
 
-def ten_minute(frame: pd.DataFrame, log, alpha: float) -> pd.DataFrame:
+def ten_minute(frame: pd.DataFrame, log, alpha: float,
+               velocity_offset=(0.0, 0.0, 0.0)) -> pd.DataFrame:
     """Ten-minute means of the estimate and the references (converged, flying samples)."""
     est = frame.set_index("time")
     est = est[est["converged"]]
@@ -79,7 +88,7 @@ def ten_minute(frame: pd.DataFrame, log, alpha: float) -> pd.DataFrame:
             "ground_speed_at_height": ground_speed * (h / 6.0) ** alpha,
             "ground_direction": vector_mean_direction(np.degrees(a["ground_wind_direction"])),
             "log_direction": vector_mean_direction(np.degrees(r.to_numpy())),
-            **circle_fit(log, start, end),
+            **circle_fit(log, start, end, velocity_offset),
             **{c: float(g[c].mean()) for c in ("airspeed_scale", "shear_exponent", "veer")
                if c in g},
         })
@@ -93,12 +102,25 @@ def main() -> None:
     parser.add_argument("--alpha", type=float, default=0.14,
                         help="power-law shear exponent for the anemometer extrapolation")
     parser.add_argument("--options", default="{}", help="estimator options as JSON")
+    parser.add_argument("--raw-circle-fit", action="store_true",
+                        help="circle fit on the GPS velocity as logged (its offset from the "
+                             "GPS track kept)")
     parser.add_argument("--figure", type=Path,
                         default=ROOT / "docs/figures/kitepower_validation.png")
     args = parser.parse_args()
 
     log = read_log(args.data)
     print(f"log: {log.duration / 3600:.2f} h, streams {sorted(log.streams)}")
+    # the circle fit takes the GPS velocity with its offset from the GPS track removed, as
+    # the estimator does (--raw-circle-fit: as logged)
+    tl = build_timeline(log)
+    offset = velocity_bias(np.column_stack([tl.values[f"gps_position_{a}"] for a in "xyz"]),
+                           np.column_stack([tl.values[f"gps_velocity_{a}"] for a in "xyz"]),
+                           1.0 / tl.rate).applied
+    if args.raw_circle_fit:
+        offset = np.zeros(3)
+    print(f"circle fit: GPS velocity offset {np.round(offset, 3).tolist()} m/s subtracted")
+    del tl
     results = {}
     tables = {}
     for setup in args.setups:
@@ -107,7 +129,7 @@ def main() -> None:
         wall = time.perf_counter() - t0
         for which in ("filter", "best"):
             frame = res.to_frame(which=which)
-            tm = ten_minute(frame, log, args.alpha)
+            tm = ten_minute(frame, log, args.alpha, offset)
             label = f"{setup}/{'smoother' if which == 'best' else 'filter'}"
             tables[label] = tm
             d_log = wrap_degrees(tm["direction"] - tm["log_direction"])
@@ -139,6 +161,7 @@ def main() -> None:
                 "c_L_median": float(np.nanmedian(frame["c_L"])),
                 "c_D_median": float(np.nanmedian(frame["c_D"])),
                 "rejected": res.summary["rejected"],
+                "gps_velocity_bias": res.summary.get("gps_velocity_bias"),
             }
     print(json.dumps(results, indent=2))
     _figure(tables, args.figure)

@@ -69,6 +69,11 @@ def command(
         "--gravity-roll/--no-gravity-roll",
         help="Estimate the wing's passive roll in its bridle (the share of its weight "
              "along the span its lift carries; docs/validation.md).")] = True,
+    gps_velocity_bias: Annotated[bool, typer.Option(
+        "--gps-velocity-bias/--no-gps-velocity-bias",
+        help="Subtract the GPS velocity's constant offset from the GPS track where it is "
+             "significant (gps setup; the summary reports it either way; "
+             "docs/validation.md).")] = True,
     force_model_error: Annotated[float | None, typer.Option(
         "--force-model-error", metavar="K", min=0.0,
         help="What the model misses of the ground force, as a share of the weight the line "
@@ -129,7 +134,8 @@ def command(
                           angle_model=angle_model,
                           airspeed_scale=None if airspeed_scale else False,
                           gravity_roll=None if gravity_roll else False,
-                          force_model_error=force_model_error)
+                          force_model_error=force_model_error,
+                          gps_velocity_bias=gps_velocity_bias)
     paths = result.write(output)
     s = result.summary
     typer.echo(json.dumps({
@@ -139,4 +145,6 @@ def command(
         "runtime_s": round(s["runtime_s"], 2),
         "state_layout": s["state_layout"][14:],
         "wind_profile": s["wind_profile"],
+        **({"gps_velocity_bias": s["gps_velocity_bias"]}
+           if s.get("gps_velocity_bias") is not None else {}),
     }, indent=2))

@@ -25,6 +25,7 @@ from ..exceptions import ConfigurationError, EstimationError
 from ..model import spec
 from .converged import converged_flags
 from .flying import find_flying, start_under_tension
+from .gps_velocity import VelocityBias, velocity_bias
 from .problem import FilterProblem, build_problem
 from .results import EstimateResult, wind_vector_from
 from .setups import resolve_setup
@@ -158,6 +159,10 @@ class EstimatorOptions:
         reel-speed constraint. None (default): a state in reel-speed mode when the setup
         uses the GPS velocity and the system has a control unit (``kcu_mass > 0``); True or
         False forces it (torque mode never carries it: the drum's speed is not an input).
+    gps_velocity_bias : bool
+        Estimate the GPS velocity's constant offset from the GPS track
+        (:mod:`kitewind.estimation.gps_velocity`) and subtract it where it is significant,
+        in the setups that use both. The summary reports it either way.
     start_under_tension : bool
         Start the filter at the first moment of the flying part where the tether is under
         at least its median tension (a reel-out), and report the seconds skipped before.
@@ -196,6 +201,7 @@ class EstimatorOptions:
     veer: bool = True
     airspeed_scale: bool | None = None
     start_under_tension: bool = True
+    gps_velocity_bias: bool = True
     depower_states: bool | None = None
     steering_offset: bool = True
     gravity_roll: float | bool | None = None
@@ -318,12 +324,17 @@ def estimate(log: FlightLog, *, system: System | None = None,
     mean = std = fmean = fstd = None
     turn = None
     pass_info = []
+    vbias = None
     for k_pass in range(passes):
         model = (angle_model if angle_model != "line-passes"
                  else ("chord" if k_pass == 0 else "given"))
         problem = build_problem(timeline, seg, used=selection.used, mode=mode, system=system,
                                 tuning=tuning, layout=layout,
                                 model_options={**model_options, "angle_model": model})
+        if vbias is None:
+            vbias = _gps_velocity_bias(problem)
+        if opts.gps_velocity_bias and vbias is not None:
+            problem.z[:, spec.Z_GPS_VELOCITY] -= vbias.applied
         if turn is not None:
             problem.u[:, kite_model.U_SAG_ELEVATION] = turn[:, 0]
             problem.u[:, kite_model.U_SAG_AZIMUTH] = turn[:, 1]
@@ -424,6 +435,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "passes": pass_info,
         "force_model": opts.force_model,
         "force_model_error": model_options["force_model_error"],
+        "gps_velocity_bias": (None if vbias is None else {
+            **vbias.to_dict(), "subtracted": bool(opts.gps_velocity_bias)}),
         "wind_profile": {k: v for k, v in profile.items() if k != "model_law"},
         "tuning": tuning.to_dict(),
         "site": site.to_dict(),
@@ -600,6 +613,15 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
     _add_numerics(numerics, main)
     return {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
             "n_burn": start, "numerics": numerics}
+
+
+def _gps_velocity_bias(problem: FilterProblem) -> VelocityBias | None:
+    """The GPS velocity's offset from the track on the filter clock (None when the setup
+    does not use both)."""
+    if not {"gps_position_x", "gps_velocity_x"} <= set(problem.used):
+        return None
+    return velocity_bias(problem.z[:, spec.Z_GPS_POSITION], problem.z[:, spec.Z_GPS_VELOCITY],
+                         problem.dt)
 
 
 def _with_empty_last(z: np.ndarray, n: int) -> np.ndarray:
