@@ -679,6 +679,21 @@ def limitations(assessment: Assessment, summary: dict[str, Any]) -> list[str]:
     return out
 
 
+
+def _velocity_offset_text(vb: dict) -> str:
+    """The estimate's ``gps_velocity_bias`` summary as one line (ground axes x, y, z)."""
+    def vec(values):
+        return ", ".join("–" if v is None else (f"{v:+.3f}" if v else "0") for v in values)
+    est = vb.get("bias_m_s") or [None] * 3
+    se = vb.get("standard_error_m_s") or [None] * 3
+    parts = [f"{'–' if b is None else f'{b:+.3f}'} ± {'–' if e is None else f'{e:.3f}'}"
+             for b, e in zip(est, se, strict=True)]
+    applied = vb.get("applied_m_s") or [0.0] * 3
+    done = vb.get("subtracted", True) and any(a for a in applied)
+    return (f"estimated ({'; '.join(parts)}) m/s along x, y, z over {vb['windows']} "
+            f"windows; " + (f"subtracted ({vec(applied)}) m/s" if done
+                            else "nothing subtracted"))
+
 def provenance(
     assessment: Assessment,
     summary: dict[str, Any],
@@ -714,6 +729,9 @@ def provenance(
             rows.append((label, f"{value:g}" if isinstance(value, float) else fmt(value)))
     if "converged_share" in summary:
         rows.append(("converged share", f"{float(summary['converged_share']):.1%}"))
+    vb = summary.get("gps_velocity_bias")
+    if isinstance(vb, dict) and vb.get("windows"):
+        rows.append(("GPS velocity's offset from its track", _velocity_offset_text(vb)))
     flying = summary.get("flying")
     if isinstance(flying, dict) and flying.get("start"):
         rows.append(("flying part used", f"{fmt_time(flying['start'])} – "
