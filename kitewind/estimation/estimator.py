@@ -330,7 +330,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
                  else ("chord" if k_pass == 0 else "given"))
         problem = build_problem(timeline, seg, used=selection.used, mode=mode, system=system,
                                 tuning=tuning, layout=layout,
-                                model_options={**model_options, "angle_model": model})
+                                model_options={**model_options, "angle_model": model},
+                                dtype=dtype)
         if vbias is None:
             vbias = _gps_velocity_bias(problem)
         if opts.gps_velocity_bias and vbias is not None:
@@ -361,13 +362,10 @@ def estimate(log: FlightLog, *, system: System | None = None,
             # the log without keeping it (the CLI) gets that memory back for the run
             timeline = replace(timeline, values={}, labels={})
             del log
-        if last and dtype != problem.z.dtype:
-            # the filter reads float32 measurements as they are: drop the float64 copy
-            problem = replace(problem, z=problem.z.astype(dtype))
         if mean is None:
             # the passes write their rows straight into the result's arrays (views of the
             # flying part): no second copy of a long log's states. Allocated only now, after
-            # the start-up and the float64 measurements are gone (a lower peak).
+            # the start-up and once the log is let go of (a lower peak).
             mean = np.full((n_total, n), np.nan, dtype=dtype)
             std = np.full((n_total, n), np.nan, dtype=dtype)
             if opts.smooth:

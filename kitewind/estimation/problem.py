@@ -206,10 +206,14 @@ def depower_fraction(depower: np.ndarray | None) -> np.ndarray | float:
     return np.clip((depower - lo) / (hi - lo), 0.0, 1.0)
 
 
-def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...]) -> np.ndarray:
-    """Measurement matrix (N, NZ) in the spec's channel order; NaN where not available."""
+def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...], *,
+                       dtype: Any = np.float64) -> np.ndarray:
+    """Measurement matrix (N, NZ) in the spec's channel order; NaN where not available.
+
+    ``dtype`` float32 halves its memory (a long log's; the filter reads it as it is).
+    """
     n = seg.stop - seg.start
-    z = np.full((n, spec.NZ), np.nan)
+    z = np.full((n, spec.NZ), np.nan, dtype=dtype)
     for j, ch in enumerate(spec.CHANNELS):
         if ch.name not in used:
             continue
@@ -220,7 +224,8 @@ def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...]) ->
 
 def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode: str,
                   system: System, tuning: Tuning, layout: spec.Layout,
-                  model_options: dict[str, Any] | None = None) -> FilterProblem:
+                  model_options: dict[str, Any] | None = None,
+                  dtype: Any = np.float64) -> FilterProblem:
     """Assemble the filter problem of the flying part ``seg`` of a timeline.
 
     Parameters
@@ -242,6 +247,8 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
     model_options : dict, optional
         Keyword options of :func:`kitewind.model.pack_parameters` (angle and force
         models, profile law and reference height, all lines).
+    dtype : numpy dtype
+        Of the measurements ``z`` (float32 for a long log: half the memory).
     """
     as_inputs: tuple[str, ...] = ()
     if mode == "reel-speed":
@@ -251,7 +258,7 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
         used = tuple(c for c in used if c not in as_inputs)
     u = build_inputs(timeline, seg, mode=mode,
                      kcu_distance=float(getattr(system, "kcu_distance", 0.0)))
-    z = build_measurements(timeline, seg, used)
+    z = build_measurements(timeline, seg, used, dtype=dtype)
     options = dict(model_options or {})
     p = kite_model.pack_parameters(system, layout=layout, **options)
     # the filter adds the line's turn at the prior mean only for the frozen line model; in
