@@ -689,10 +689,11 @@ def _velocity_offset_text(vb: dict) -> str:
     parts = [f"{'–' if b is None else f'{b:+.3f}'} ± {'–' if e is None else f'{e:.3f}'}"
              for b, e in zip(est, se, strict=True)]
     applied = vb.get("applied_m_s") or [0.0] * 3
-    done = vb.get("subtracted", True) and any(a for a in applied)
+    done = vb.get("subtracted", True) and any(applied)
     return (f"estimated ({'; '.join(parts)}) m/s along x, y, z over {vb['windows']} "
             f"windows; " + (f"subtracted ({vec(applied)}) m/s" if done
                             else "nothing subtracted"))
+
 
 def provenance(
     assessment: Assessment,

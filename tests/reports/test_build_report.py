@@ -228,19 +228,19 @@ def test_the_gps_velocity_offset_is_reported(tmp_path: Path, estimate_file: Path
         "bias_m_s": [0.2941, 0.0177, -0.0231], "standard_error_m_s": [0.0052, 0.0065, 0.0054],
         "applied_m_s": [0.2941, 0.0, -0.0231], "windows": 189, "window_s": 60.0,
         "subtracted": True}
-    summary_path.write_text(json.dumps(summary))
-    build_report(estimate_file, [lidar_file], html=tmp_path / "r.html",
-                 json=tmp_path / "k.json")
-    row = json.loads((tmp_path / "k.json").read_text())["provenance"][
-        "GPS velocity's offset from its track"]
+
+    def reported(name: str) -> str:
+        summary_path.write_text(json.dumps(summary))
+        build_report(estimate_file, [lidar_file], html=tmp_path / f"{name}.html",
+                     json=tmp_path / f"{name}.json")
+        assert "offset from its track" in (tmp_path / f"{name}.html").read_text(
+            encoding="utf-8")
+        return json.loads((tmp_path / f"{name}.json").read_text())["provenance"][
+            "GPS velocity's offset from its track"]
+
+    row = reported("subtracted")
     assert row.startswith("estimated (+0.294 ± 0.005; +0.018 ± 0.006; -0.023 ± 0.005) m/s")
     assert row.endswith("over 189 windows; subtracted (+0.294, 0, -0.023) m/s")
-    assert "offset from its track" in (tmp_path / "r.html").read_text(encoding="utf-8")
     # kept (--no-gps-velocity-bias): said so
     summary["gps_velocity_bias"]["subtracted"] = False
-    summary_path.write_text(json.dumps(summary))
-    build_report(estimate_file, [lidar_file], html=tmp_path / "r2.html",
-                 json=tmp_path / "k2.json")
-    row = json.loads((tmp_path / "k2.json").read_text())["provenance"][
-        "GPS velocity's offset from its track"]
-    assert row.endswith("nothing subtracted")
+    assert reported("kept").endswith("nothing subtracted")
