@@ -7,7 +7,7 @@ import numpy as np
 from ..model import spec
 from .results import wind_std
 
-__all__ = ["MAX_DOWNWIND_ANGLE", "converged_flags", "moving_sum"]
+__all__ = ["BLOCK_ROWS", "MAX_DOWNWIND_ANGLE", "converged_flags", "moving_sum"]
 
 _IW = spec.I_WIND.start
 
@@ -19,6 +19,17 @@ _IW = spec.I_WIND.start
 MAX_DOWNWIND_ANGLE = 45.0
 
 
+#: Rows per block of :func:`converged_flags` (its temporaries are a block's, not the log's:
+#: about a dozen float arrays of the log's length before, 0.3 GB on a 10-hour, 100 Hz day).
+BLOCK_ROWS = 1 << 16
+
+
+def _window_bounds(window: int, n: int) -> tuple[int, int]:
+    """The centred window's reach ahead (``h``) and behind (``lo``) as :func:`moving_sum`."""
+    w = min(max(int(window), 1), max(n, 1))
+    return (w - 1) // 2 + 1, w // 2
+
+
 def moving_sum(values: np.ndarray, window: int) -> np.ndarray:
     """Centred moving sum, equal to ``np.convolve(values, np.ones(window), "same")``.
 
@@ -27,21 +38,42 @@ def moving_sum(values: np.ndarray, window: int) -> np.ndarray:
     """
     v = np.asarray(values, dtype=float)
     n = v.size
-    w = max(int(window), 1)
-    if w > n:  # np.convolve "same" returns max(n, w) samples: keep n, as the callers do
-        w = n
+    c = _prefix_sums([v], n)
+    return _window_sums(c, window, 0, n)
+
+
+def _prefix_sums(blocks, n: int) -> np.ndarray:
+    """``c[0] = 0``, ``c[k] = values[0] + ... + values[k - 1]`` from consecutive blocks.
+
+    Summed in order, each block continuing from the last total: the same bits as one
+    ``np.cumsum`` over the whole series.
+    """
     c = np.empty(n + 1)
     c[0] = 0.0
-    np.cumsum(v, out=c[1:])
-    # out[i] = c[min(i + h, n)] - c[max(i - lo, 0)], by slices: no index arrays (three int64
-    # arrays and two gathered copies per call, 0.14 GB on a 10-hour, 100 Hz day)
-    h, lo = (w - 1) // 2 + 1, w // 2
-    k = max(n - h + 1, 0)  # the ticks whose window ends inside the series
-    out = np.empty(n)
-    out[:k] = c[h:h + k]
-    out[k:] = c[n]
-    out[lo:] -= c[:n - lo]  # the first lo ticks' windows start at c[0] = 0
-    return out
+    pos = 0
+    for part in blocks:
+        m = len(part)
+        c[pos + 1:pos + 1 + m] = part
+        np.cumsum(c[pos:pos + 1 + m], out=c[pos:pos + 1 + m])
+        pos += m
+    if pos != n:
+        raise ValueError(f"the blocks hold {pos} values, not {n}")
+    return c
+
+
+def _window_sums(c: np.ndarray, window: int, a: int, b: int) -> np.ndarray:
+    """Rows ``a:b`` of the centred moving sum whose prefix sums are ``c``."""
+    n = c.size - 1
+    h, lo = _window_bounds(window, n)
+    i = np.arange(a, b)
+    # out[i] = c[min(i + h, n)] - c[max(i - lo, 0)]; c[0] = 0, so the first lo rows subtract
+    # nothing (the same arithmetic as the one-array form, to the bit)
+    return c[np.minimum(i + h, n)] - c[np.maximum(i - lo, 0)]
+
+
+def _blocks(n: int):
+    rows = max(int(BLOCK_ROWS), 1)
+    return ((a, min(a + rows, n)) for a in range(0, n, rows))
 
 
 def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
@@ -62,25 +94,49 @@ def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
     ----------
     mean, std : ndarray, shape (N, n)
         State means and standard deviations (core layout first). [SI]
+
+    Notes
+    -----
+    Computed in blocks of :data:`BLOCK_ROWS` rows: besides the result, only the moving
+    sums' prefix sums (one float per row and series) are as long as the log.
     """
-    wx, wy = mean[:, _IW], mean[:, _IW + 1]
-    s_speed, s_dir = wind_std(mean, std)
-    ok = (s_speed < speed_std) & (s_dir < direction_std)
-    ok &= np.isfinite(wx) & (mean[:, spec.I_POSITION.start + 2] > 0.0)
-    # the kite flies downwind of the station: a wind more than max_downwind_angle from the
-    # kite's mean horizontal direction over the window is a wrong solution, however
-    # confident (seen on rigid-body logs at 6 m/s: reversed once; 65-80 deg off for a
-    # minute after a start-up transient, which a 90 deg bound let through)
+    n = mean.shape[0]
     x0 = spec.I_POSITION.start
     cos_max = np.cos(np.radians(max_downwind_angle))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rho = np.hypot(mean[:, x0], mean[:, x0 + 1])
-        ex = moving_sum(np.nan_to_num(mean[:, x0] / rho), downwind_window)
-        ey = moving_sum(np.nan_to_num(mean[:, x0 + 1] / rho), downwind_window)
-        ok &= ~(ex * wx + ey * wy < cos_max * np.hypot(ex, ey) * np.hypot(wx, wy))
-    if nis is not None and dof is not None:
-        num = moving_sum(np.nan_to_num(nis), window)
-        den = moving_sum(dof.astype(float), window)
+
+    def course(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
         with np.errstate(invalid="ignore", divide="ignore"):
-            ok &= ~(num / den > max_nis_per_dof)
+            rho = np.hypot(mean[a:b, x0], mean[a:b, x0 + 1])
+            return (np.nan_to_num(mean[a:b, x0] / rho),
+                    np.nan_to_num(mean[a:b, x0 + 1] / rho))
+
+    # the kite's horizontal direction, summed over the downwind window
+    c_ex = _prefix_sums((course(a, b)[0] for a, b in _blocks(n)), n)
+    c_ey = _prefix_sums((course(a, b)[1] for a, b in _blocks(n)), n)
+    c_nis = c_dof = None
+    if nis is not None and dof is not None:
+        c_nis = _prefix_sums((np.nan_to_num(np.asarray(nis[a:b], dtype=float))
+                              for a, b in _blocks(n)), n)
+        c_dof = _prefix_sums((np.asarray(dof[a:b], dtype=float) for a, b in _blocks(n)), n)
+
+    ok = np.empty(n, dtype=bool)
+    for a, b in _blocks(n):
+        m = mean[a:b]
+        wx, wy = m[:, _IW], m[:, _IW + 1]
+        s_speed, s_dir = wind_std(m, std[a:b])
+        blk = (s_speed < speed_std) & (s_dir < direction_std)
+        blk &= np.isfinite(wx) & (m[:, x0 + 2] > 0.0)
+        # the kite flies downwind of the station: a wind more than max_downwind_angle from
+        # the kite's mean horizontal direction over the window is a wrong solution, however
+        # confident (seen on rigid-body logs at 6 m/s: reversed once; 65-80 deg off for a
+        # minute after a start-up transient, which a 90 deg bound let through)
+        ex = _window_sums(c_ex, downwind_window, a, b)
+        ey = _window_sums(c_ey, downwind_window, a, b)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            blk &= ~(ex * wx + ey * wy < cos_max * np.hypot(ex, ey) * np.hypot(wx, wy))
+            if c_nis is not None:
+                num = _window_sums(c_nis, window, a, b)
+                den = _window_sums(c_dof, window, a, b)
+                blk &= ~(num / den > max_nis_per_dof)
+        ok[a:b] = blk
     return ok
