@@ -156,7 +156,8 @@ def _estimate(log, spec: FlightSpec):  # noqa: ANN001, ANN202 - FlightLog -> Est
     from ..estimation import estimate
 
     return estimate(log, system=_load_system(spec.system), setup=spec.setup,
-                    smooth=spec.smooth, rate=spec.rate, winch_mode=spec.winch_mode)
+                    smooth=spec.smooth, rate=spec.rate, winch_mode=spec.winch_mode,
+                    keep_filter=False)  # the campaign stores the smoothed table only
 
 
 def _write_results(frame: pd.DataFrame, summary: dict[str, Any], path: Path) -> None:

@@ -89,6 +89,7 @@ def command(
     """
     from ..data_formats import load_system, read_log
     from ..estimation import estimate
+    from ..estimation.estimator import EstimatorOptions
     from ..exceptions import ConfigurationError
 
     check_choice("--setup", setup, ("ground", "airborne", "gps"))
@@ -126,16 +127,19 @@ def command(
     # docs/performance.md)
     logs = [flight]
     del flight
+    options = EstimatorOptions(setup=setup, smooth=smooth, rate=rate, winch_mode=winch_mode,
+                               wind_profile=wind_profile, reference_height=reference_height,
+                               roughness_length=roughness_length, tuning=tuning,
+                               angle_model=angle_model,
+                               airspeed_scale=None if airspeed_scale else False,
+                               gravity_roll=None if gravity_roll else False,
+                               force_model_error=force_model_error,
+                               gps_velocity_bias=gps_velocity_bias,
+                               keep_filter=False)  # only the smoothed table is written
     with progress_bar("estimating") as progress:
-        result = estimate(logs.pop(), system=sys_obj, setup=setup, smooth=smooth, rate=rate,
-                          winch_mode=winch_mode, progress=progress, wind_profile=wind_profile,
-                          reference_height=reference_height,
-                          roughness_length=roughness_length, tuning=tuning,
-                          angle_model=angle_model,
-                          airspeed_scale=None if airspeed_scale else False,
-                          gravity_roll=None if gravity_roll else False,
-                          force_model_error=force_model_error,
-                          gps_velocity_bias=gps_velocity_bias)
+        # three keywords: a call with many keywords is compiled with its arguments packed
+        # in a tuple that holds the log for the whole run
+        result = estimate(logs.pop(), system=sys_obj, progress=progress, options=options)
     paths = result.write(output)
     s = result.summary
     typer.echo(json.dumps({

@@ -23,6 +23,7 @@ from ..data_formats.systems import System
 from ..data_formats.timeline import Timeline, build_timeline
 from ..exceptions import ConfigurationError, EstimationError
 from ..model import spec
+from ._memory import release_freed_memory
 from .converged import converged_flags
 from .flying import find_flying, start_under_tension
 from .gps_velocity import VelocityBias, velocity_bias
@@ -84,6 +85,11 @@ class EstimatorOptions:
         recomputing them (:func:`~kitewind.estimation.smoother.run_smoother`,
         ``cache_bytes``): a log whose factors fit costs one filter pass less, with the same
         numbers. Not used for logs over ``low_memory_steps``, which keep the memory. [MiB]
+    keep_filter : bool
+        With the smoother, also keep the forward filter's own means and standard deviations
+        (:meth:`EstimateResult.to_frame` with ``which="filter"``). Without them the result
+        holds half the rows (``kitewind estimate`` writes only the smoothed table, and
+        keeps none). [-]
     tuning : Tuning, dict, str or Path, optional
         Process and sensor noise (:mod:`kitewind.estimation.tuning`): a :class:`Tuning`, a
         mapping of its keys over the system's default tuning, or a YAML/JSON file. Default:
@@ -208,6 +214,7 @@ class EstimatorOptions:
     radial_speed_offset: bool | None = None
     low_memory_steps: int = 1_000_000
     smoother_cache_mb: float = 512.0
+    keep_filter: bool = True
     tuning: Tuning | dict | str | Path | None = None
 
 
@@ -245,19 +252,23 @@ def _force_model_error(opts: EstimatorOptions, used: tuple[str, ...]) -> float:
 
 
 def estimate(log: FlightLog, *, system: System | None = None,
-             progress: ProgressCallback | None = None, **options) -> EstimateResult:
+             progress: ProgressCallback | None = None,
+             options: EstimatorOptions | None = None, **fields) -> EstimateResult:
     """Estimate kite state, aerodynamic coefficients and wind from a flight log.
 
     Parameters
     ----------
     log : FlightLog
-        The flight log (any reader's output).
+        The flight log (any reader's output). Not kept: once the filter clock's streams
+        are built, a log the caller holds no reference to is let go of.
     system : System, optional
         Kite system; default ``log.system``.
     progress : callable, optional
         ``progress(done, total)``, called once per chunk of filter steps.
-    **options
-        Fields of :class:`EstimatorOptions`.
+    options : EstimatorOptions, optional
+        All options at once (default :class:`EstimatorOptions`'s defaults).
+    **fields
+        Fields of :class:`EstimatorOptions` (over ``options`` when both are given).
 
     Returns
     -------
@@ -273,14 +284,20 @@ def estimate(log: FlightLog, *, system: System | None = None,
         If the log has no flying part, no tether length, or too few angle samples to start.
     """
     try:
-        opts = EstimatorOptions(**options)
+        opts = replace(options, **fields) if options is not None else EstimatorOptions(**fields)
     except TypeError as exc:
         raise ConfigurationError(str(exc)) from None
     system = system or log.system
     site, source, log_format = log.site, log.source, log.format
     tuning = _resolve_tuning(opts.tuning, system)
     started = _time.perf_counter()
+    angle_model = _angle_model(opts.angle_model, log)
     timeline = build_timeline(log, rate=opts.rate)
+    # nothing reads the log from here on: let go of it, so that a caller that passed it
+    # without keeping it (the CLI) gets its memory back before the filter problem is built
+    # (a 10-hour, 100 Hz day: the start-up's peak, docs/performance.md)
+    del log
+    release_freed_memory()  # and what reading the log left in the heap
     available = {name for name in timeline.values if timeline.available(name)}
     selection = resolve_setup(opts.setup, available)
 
@@ -297,7 +314,6 @@ def estimate(log: FlightLog, *, system: System | None = None,
     want_depower = (opts.depower_states if opts.depower_states is not None
                     else selection.name != "ground")
     depower = timeline.available("depower_input") and bool(want_depower)
-    angle_model = _angle_model(opts.angle_model, log)
     layout = _layout(opts, selection.used, depower=depower,
                      line_states=angle_model == "state",
                      radial=_radial_speed_offset(opts, selection.used, mode, system))
@@ -357,18 +373,18 @@ def estimate(log: FlightLog, *, system: System | None = None,
         last = k_pass == passes - 1
         run_opts = opts if last else replace(opts, smooth=True)
         if last:
-            # nothing reads the log's streams from here on: let go of them (and of the
-            # timeline's arrays, which share their memory), so that a caller that passed
-            # the log without keeping it (the CLI) gets that memory back for the run
+            # nothing reads the timeline's streams from here on: let go of them (they
+            # may share memory with the log's), and of what building the problem left in
+            # the heap
             timeline = replace(timeline, values={}, labels={})
-            del log
+            release_freed_memory()
         if mean is None:
             # the passes write their rows straight into the result's arrays (views of the
             # flying part): no second copy of a long log's states. Allocated only now, after
             # the start-up and once the log is let go of (a lower peak).
             mean = np.full((n_total, n), np.nan, dtype=dtype)
             std = np.full((n_total, n), np.nan, dtype=dtype)
-            if opts.smooth:
+            if opts.smooth and opts.keep_filter:
                 fmean = np.full((n_total, n), np.nan, dtype=dtype)
                 fstd = np.full((n_total, n), np.nan, dtype=dtype)
         out = _run(x0, S0, problem, opts=run_opts,

@@ -123,7 +123,21 @@ class EstimateResult:
         ----------
         which : {"best", "filter"}
             ``best`` is the smoothed estimate when it exists, else the filter's.
+
+        Raises
+        ------
+        ConfigurationError
+            If ``which`` is neither, or is ``filter`` for a smoothed run that did not keep
+            the filter's rows (``keep_filter=False``).
         """
+        from ..exceptions import ConfigurationError
+
+        if which not in ("best", "filter"):
+            raise ConfigurationError(f"which must be best or filter, not {which!r}")
+        if (which == "filter" and self.filter_mean is None
+                and self.summary.get("smoothed", False)):
+            raise ConfigurationError("this smoothed estimate did not keep the forward "
+                                     "filter's rows (estimate with keep_filter=True)")
         mean, std, converged = self.mean, self.std, self.converged
         if which == "filter" and self.filter_mean is not None:
             mean, std = self.filter_mean, self.filter_std

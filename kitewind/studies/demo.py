@@ -111,7 +111,7 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
             stage("estimate: the filter kernels are still compiling (first run only; begun "
                   "with the simulation)")
         wait_for_background()
-    result = estimate(sim.log, setup=setup, smooth=True)
+    result = estimate(sim.log, setup=setup, smooth=True, keep_filter=False)
     result.write(files["estimate"])
     timings["estimate"] = time.perf_counter() - t
     tick(2, f"estimate: {setup} setup, filter + smoother -> {files['estimate'].name} "

@@ -53,3 +53,39 @@ def test_estimate_checks_the_output_folder_first(tmp_path):
                                    str(tmp_path / "no" / "such" / "dir" / "x.parquet")])
     assert res.exit_code == 1
     assert "output folder does not exist" in res.stderr
+
+
+def test_estimate_lets_go_of_the_log_before_the_filter(tmp_path, pointmass_flight,
+                                                       monkeypatch):
+    # the command reads the log and hands it over; once the filter clock's streams are
+    # built nothing holds it, so a 10-hour log's memory is free for the filter
+    # (docs/performance.md). It used to be held by the call's packed arguments.
+    import weakref
+
+    import kitewind.data_formats
+    import kitewind.estimation.estimator as estimator
+
+    log_path = tmp_path / "flight.mcap"
+    write_mcap(pointmass_flight.log.between(pointmass_flight.log.start,
+                                            pointmass_flight.log.start + pd.Timedelta("3min")),
+               log_path)
+    refs, alive_at_filter = [], []
+    read_log, run = kitewind.data_formats.read_log, estimator._run
+
+    def reading(*args, **kwargs):
+        log = read_log(*args, **kwargs)
+        refs.append(weakref.ref(log))
+        return log
+
+    def running(*args, **kwargs):
+        alive_at_filter.append(refs[0]() is not None)
+        return run(*args, **kwargs)
+
+    monkeypatch.setattr(kitewind.data_formats, "read_log", reading)
+    monkeypatch.setattr(estimator, "_run", running)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = CliRunner().invoke(app, ["estimate", str(log_path), "-o",
+                                       str(tmp_path / "est.parquet"), "--rate", "20"])
+    assert res.exit_code == 0, res.output
+    assert alive_at_filter == [False]

@@ -71,6 +71,60 @@ def test_smoother_beats_filter(ground_result, pointmass_flight):
     assert smooth["wind_speed_mean"]["rmse"] < filt["wind_speed_mean"]["rmse"]
 
 
+def test_without_the_filter_rows_the_smoothed_result_is_the_same(ground_result,
+                                                                  pointmass_flight):
+    # keep_filter=False (the CLI, the demo, campaigns) drops the forward filter's rows,
+    # half of a long log's result arrays; the smoothed estimate is the same to the bit
+    res = _quiet_estimate(pointmass_flight.log, setup="ground", smooth=True,
+                          keep_filter=False)
+    assert ground_result.filter_mean is not None
+    assert res.filter_mean is None and res.filter_std is None and res.filter_converged is None
+    pd.testing.assert_frame_equal(res.to_frame(), ground_result.to_frame(), check_exact=True)
+    # and asking for the filter's table says why there is none
+    with pytest.raises(ConfigurationError, match="keep_filter"):
+        res.to_frame(which="filter")
+
+
+def test_a_log_the_caller_does_not_keep_is_let_go_of_before_the_filter(pointmass_flight):
+    # kitewind estimate hands the log over without keeping it; estimate() drops it once
+    # the timeline is built, so that a long log's memory is free for the filter
+    # (docs/performance.md). Called as the CLI calls it, through the package.
+    import dataclasses
+    import weakref
+
+    import kitewind.estimation
+
+    log = dataclasses.replace(pointmass_flight.log)
+    alive = weakref.ref(log)
+    seen = []
+    logs = [log]
+    del log
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        kitewind.estimation.estimate(logs.pop(), setup="ground", rate=RATE, smooth=False,
+                                     progress=lambda done, total: seen.append(alive()))
+    assert seen and all(x is None for x in seen)
+
+
+def test_options_as_one_object_and_as_keywords(pointmass_flight):
+    from kitewind.estimation.estimator import EstimatorOptions
+
+    log = pointmass_flight.log.between(pointmass_flight.log.start,
+                                       pointmass_flight.log.start + pd.Timedelta("2min"))
+    opts = EstimatorOptions(setup="ground", rate=RATE, smooth=False, low_memory_steps=10)
+    a = _quiet_estimate(log, options=opts)
+    b = _quiet_estimate(log, setup="ground", smooth=False, low_memory_steps=10)
+    pd.testing.assert_frame_equal(a.to_frame(), b.to_frame(), check_exact=True)
+    assert a.summary["options"]["low_memory_steps"] == 10
+    # keywords go over the object
+    c = _quiet_estimate(log, options=opts, low_memory_steps=1_000_000)
+    assert c.summary["options"]["low_memory_steps"] == 1_000_000
+    with pytest.raises(ConfigurationError, match="no_such_option"):
+        _quiet_estimate(log, options=opts, no_such_option=1)
+    with pytest.raises(ConfigurationError):
+        _quiet_estimate(log, options={"setup": "ground"})
+
+
 @pytest.mark.parametrize("setup", ["ground", "airborne", "gps"])
 def test_converges_from_a_90_degree_wrong_direction(pointmass_flight, setup):
     truth = pointmass_flight.truth
