@@ -27,12 +27,12 @@ from ._memory import release_freed_memory
 from .converged import converged_flags
 from .flying import find_flying, start_under_tension
 from .gps_velocity import VelocityBias, velocity_bias
-from .problem import FilterProblem, build_problem
+from .problem import FilterProblem, build_problem, problem_streams
 from .results import EstimateResult, wind_vector_from
 from .setups import resolve_setup
 from .smoother import run_smoother
 from .srukf import run_filter
-from .startup import initial_state, initialise
+from .startup import STARTUP_STREAMS, initial_state, initialise
 from .tuning import Tuning, default_tuning, load_tuning
 
 ProgressCallback = Callable[[int, int], None]
@@ -318,6 +318,13 @@ def estimate(log: FlightLog, *, system: System | None = None,
                      line_states=angle_model == "state",
                      radial=_radial_speed_offset(opts, selection.used, mode, system))
     profile = _profile_settings(opts, timeline, seg)
+    # from here on only the filter problem and the start-up read the timeline: let go of
+    # the streams they do not (a ground setup's GPS, pitot and accelerometer; 275 MiB on a
+    # 10-hour, 100 Hz day, docs/performance.md)
+    keep = problem_streams(selection.used) | set(STARTUP_STREAMS)
+    timeline = replace(timeline, values={k: v for k, v in timeline.values.items() if k in keep},
+                       labels={})
+    release_freed_memory()
     model_options = dict(force_model=opts.force_model, all_lines=opts.all_lines,
                          angle_model_error=opts.angle_model_error,
                          force_model_error=_force_model_error(opts, selection.used),

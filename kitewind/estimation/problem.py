@@ -24,8 +24,13 @@ from .flying import fill_gaps
 from .setups import SOURCE_VARIABLE
 from .tuning import Tuning
 
-__all__ = ["FilterProblem", "MODEL_FUNCTIONS", "build_inputs", "build_measurements",
-           "build_problem"]
+__all__ = ["FilterProblem", "INPUT_STREAMS", "MODEL_FUNCTIONS", "build_inputs",
+           "build_measurements", "build_problem", "problem_streams"]
+
+#: The timeline streams :func:`build_inputs` reads (it refuses any other).
+INPUT_STREAMS: tuple[str, ...] = ("steering_input", "tether_length", "kite_distance",
+                                  "tether_reelout_speed", "winch_torque", "tether_force_main",
+                                  "tether_force", "depower_input")
 
 #: The model functions handed to the filter: the allocation-free variants, and ``fx`` takes
 #: the inputs at the time of the state it returns (:mod:`kitewind.model`).
@@ -145,6 +150,8 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
     zeros = np.zeros(n)
 
     def get(name: str) -> np.ndarray | None:
+        if name not in INPUT_STREAMS:  # problem_streams() would not keep it
+            raise AssertionError(f"{name} is not in INPUT_STREAMS")
         if timeline.available(name):
             return fill_gaps(v[name][seg])
         return None
@@ -220,6 +227,11 @@ def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...], *,
         src = timeline.values[SOURCE_VARIABLE[ch.name]][seg]
         z[:, j] = src**2 if ch.transform == "square" else src
     return z
+
+
+def problem_streams(used: tuple[str, ...]) -> frozenset[str]:
+    """The timeline streams :func:`build_problem` reads for the channels ``used``."""
+    return frozenset(INPUT_STREAMS) | {SOURCE_VARIABLE[c] for c in used}
 
 
 def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode: str,

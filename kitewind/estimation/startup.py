@@ -24,7 +24,10 @@ from .problem import FilterProblem
 from .results import wind_direction_from
 from .srukf import run_filter
 
-__all__ = ["initial_state", "initialise"]
+__all__ = ["STARTUP_STREAMS", "initial_state", "initialise"]
+
+#: The timeline streams :func:`initialise` reads besides the filter problem.
+STARTUP_STREAMS: tuple[str, ...] = ("ground_wind_speed",)
 
 _JE = spec.Z_ELEVATION
 _JA = spec.Z_AZIMUTH
@@ -199,8 +202,9 @@ def initialise(problem: FilterProblem, timeline: Timeline, seg: slice, *, system
     n_search = min(n_init, int(60.0 / dt))
     head = problem.head(n_search)
     kwargs = head.filter_kwargs(alpha=alpha, beta=beta, kappa=kappa)
-    if timeline.available("ground_wind_speed") and anemometer_height:
-        ground = np.nanmean(timeline.values["ground_wind_speed"][seg][:n_init])
+    anemometer = STARTUP_STREAMS[0]
+    if timeline.available(anemometer) and anemometer_height:
+        ground = np.nanmean(timeline.values[anemometer][seg][:n_init])
         if np.isfinite(ground) and ground > 0.5:
             speed = float(ground * (max(height, 10.0) / anemometer_height) ** (1 / 7))
             info.update({"method": "ground anemometer, power law alpha = 1/7",

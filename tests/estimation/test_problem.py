@@ -80,3 +80,33 @@ def test_every_state_of_the_spec_has_a_results_unit():
     for state in spec.STATES:
         assert state.name in RESULT_UNITS, state.name
         assert RESULT_UNITS[state.name] == RESULT_STATE_UNITS[state.name]
+
+
+def test_the_problem_reads_only_the_streams_it_declares(pointmass_flight):
+    # estimate() lets go of every other timeline stream before it builds the problem
+    # (a long log's memory), so building it from a timeline that holds only those must
+    # give the same problem as from the whole timeline
+    import dataclasses
+
+    from kitewind.data_formats.timeline import build_timeline
+    from kitewind.estimation.problem import build_problem, problem_streams
+    from kitewind.estimation.setups import resolve_setup
+    from kitewind.estimation.tuning import default_tuning
+    from kitewind.model.spec import Layout
+
+    log = pointmass_flight.log
+    timeline = build_timeline(log, rate=20.0)
+    available = {name for name in timeline.values if timeline.available(name)}
+    for setup in ("ground", "airborne", "gps"):
+        used = resolve_setup(setup, available).used
+        keep = problem_streams(used)
+        dropped = set(timeline.values) - keep
+        assert dropped or setup == "gps"  # the ground setup's GPS, pitot, accelerometer
+        pruned = dataclasses.replace(
+            timeline, values={k: v for k, v in timeline.values.items() if k in keep})
+        seg = slice(0, len(timeline.time))
+        args = dict(used=used, mode="reel-speed", system=log.system,
+                    tuning=default_tuning(log.system), layout=Layout())
+        a, b = build_problem(timeline, seg, **args), build_problem(pruned, seg, **args)
+        np.testing.assert_array_equal(a.u, b.u)
+        np.testing.assert_array_equal(a.z, b.z)
