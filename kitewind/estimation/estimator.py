@@ -413,6 +413,10 @@ def estimate(log: FlightLog, *, system: System | None = None,
             pass_info[-1]["mean_turn_deg"] = float(np.degrees(np.nanmean(
                 np.hypot(turn[:, 0], turn[:, 1]))))
 
+    # the problem's inputs and measurements are not needed past the passes (0.6 GB on a
+    # 10-hour, 100 Hz day, alive through the converged flags before)
+    used, as_inputs = problem.used, problem.as_inputs
+    del problem, turn
     nis = np.full(n_total, np.nan)
     dof = np.zeros(n_total, dtype=np.int64)
     nis[seg], dof[seg] = out["nis"], out["dof"]
@@ -428,12 +432,11 @@ def estimate(log: FlightLog, *, system: System | None = None,
 
     runtime = _time.perf_counter() - started
     names = spec.CHANNEL_NAMES
-    used = problem.used
     summary = {
         "setup": selection.name,
         "measurements_used": [c for c in selection.used if c in used],
         "measurements_missing": list(selection.missing),
-        "used_as_inputs": list(problem.as_inputs),
+        "used_as_inputs": list(as_inputs),
         "rejected": {nm: int(out["rejected"][j]) for j, nm in enumerate(names) if nm in used},
         "accepted": {nm: int(out["accepted"][j]) for j, nm in enumerate(names) if nm in used},
         "burn_in_s": float(out["n_burn"] * dt),
