@@ -152,10 +152,13 @@ def system_digest(system: str | None) -> str:
     return store.digest(_load_system(system).to_dict())
 
 
-def _estimate(log, spec: FlightSpec):  # noqa: ANN001, ANN202 - FlightLog -> EstimateResult
+def _estimate(logs: list, spec: FlightSpec):  # noqa: ANN202 - -> EstimateResult
+    """Estimate the one log in ``logs``, which it takes out: neither this frame nor the
+    caller's holds it during the run, so that estimate() can let go of it (a worker's
+    memory, docs/performance.md)."""
     from ..estimation import estimate
 
-    return estimate(log, system=_load_system(spec.system), setup=spec.setup,
+    return estimate(logs.pop(), system=_load_system(spec.system), setup=spec.setup,
                     smooth=spec.smooth, rate=spec.rate, winch_mode=spec.winch_mode,
                     keep_filter=False)  # the campaign stores the smoothed table only
 
@@ -342,8 +345,9 @@ def run_flight(task: FlightTask) -> dict[str, Any]:
             record["system"] = log.system.name if spec.system is None else spec.system
             timings["read_s"] = time.perf_counter() - tic
             tic = time.perf_counter()
-            result = _estimate(log, spec)
+            logs = [log]
             del log
+            result = _estimate(logs, spec)
             timings["estimate_s"] = time.perf_counter() - tic
             tic = time.perf_counter()
             frame, summary = result.to_frame(), dict(result.summary)

@@ -222,3 +222,32 @@ def test_campaign_without_lidar_pools_the_wind_at_altitude(tmp_path, tiny_base, 
     html = (out / "report.html").read_text()
     assert "no lidar to compare with" in html and "Flights" in html
     assert "KPIs per lidar wind-speed bin" not in html
+
+
+def test_a_flight_task_lets_go_of_its_log_before_the_filter(tiny_base, monkeypatch):
+    # a worker reads each log and hands it to the estimator, which lets go of it once the
+    # filter clock's streams are built (a worker's memory; docs/performance.md)
+    import dataclasses
+    import warnings
+    import weakref
+
+    import kitewind.estimation.estimator as estimator
+    from kitewind.campaigns import _tasks
+    from kitewind.campaigns.spec import FlightSpec
+
+    log = dataclasses.replace(tiny_base.sim.log)
+    alive = weakref.ref(log)
+    seen, run = [], estimator._run
+
+    def running(*args, **kwargs):
+        seen.append(alive() is not None)
+        return run(*args, **kwargs)
+
+    monkeypatch.setattr(estimator, "_run", running)
+    logs = [log]
+    del log
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = _tasks._estimate(logs, FlightSpec(name="f", log="unused.mcap", rate=20.0))
+    assert seen == [False] and logs == []
+    assert result.filter_mean is None  # the campaign keeps the smoothed table only
