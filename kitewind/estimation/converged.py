@@ -24,12 +24,6 @@ MAX_DOWNWIND_ANGLE = 45.0
 BLOCK_ROWS = 1 << 16
 
 
-def _window_bounds(window: int, n: int) -> tuple[int, int]:
-    """The centred window's reach ahead (``h``) and behind (``lo``) as :func:`moving_sum`."""
-    w = min(max(int(window), 1), max(n, 1))
-    return (w - 1) // 2 + 1, w // 2
-
-
 def moving_sum(values: np.ndarray, window: int) -> np.ndarray:
     """Centred moving sum, equal to ``np.convolve(values, np.ones(window), "same")``.
 
@@ -37,34 +31,34 @@ def moving_sum(values: np.ndarray, window: int) -> np.ndarray:
     ``values[i - window // 2 : i + (window - 1) // 2 + 1]``, clipped at the ends.
     """
     v = np.asarray(values, dtype=float)
-    n = v.size
-    c = _prefix_sums([v], n)
-    return _window_sums(c, window, 0, n)
+    c = _prefix_sums([v[:, None]], v.size, 1)
+    return _window_sums(c, window, 0, v.size)[:, 0]
 
 
-def _prefix_sums(blocks, n: int) -> np.ndarray:
-    """``c[0] = 0``, ``c[k] = values[0] + ... + values[k - 1]`` from consecutive blocks.
+def _prefix_sums(blocks, n: int, k: int) -> np.ndarray:
+    """Prefix sums of ``k`` series given as consecutive row blocks of shape ``(m, k)``.
 
+    ``c[0] = 0`` and ``c[j] = values[0] + ... + values[j - 1]``, shape ``(n + 1, k)``.
     Summed in order, each block continuing from the last total: the same bits as one
-    ``np.cumsum`` over the whole series.
+    ``np.cumsum`` over each whole series.
     """
-    c = np.empty(n + 1)
-    c[0] = 0.0
+    c = np.zeros((n + 1, k))
     pos = 0
     for part in blocks:
         m = len(part)
         c[pos + 1:pos + 1 + m] = part
-        np.cumsum(c[pos:pos + 1 + m], out=c[pos:pos + 1 + m])
+        np.cumsum(c[pos:pos + 1 + m], axis=0, out=c[pos:pos + 1 + m])
         pos += m
     if pos != n:
-        raise ValueError(f"the blocks hold {pos} values, not {n}")
+        raise ValueError(f"the blocks hold {pos} rows, not {n}")
     return c
 
 
 def _window_sums(c: np.ndarray, window: int, a: int, b: int) -> np.ndarray:
-    """Rows ``a:b`` of the centred moving sum whose prefix sums are ``c``."""
-    n = c.size - 1
-    h, lo = _window_bounds(window, n)
+    """Rows ``a:b`` of the centred moving sums whose prefix sums are ``c``."""
+    n = c.shape[0] - 1
+    w = min(max(int(window), 1), max(n, 1))
+    h, lo = (w - 1) // 2 + 1, w // 2  # the window's reach ahead and behind
     i = np.arange(a, b)
     # out[i] = c[min(i + h, n)] - c[max(i - lo, 0)]; c[0] = 0, so the first lo rows subtract
     # nothing (the same arithmetic as the one-array form, to the bit)
@@ -104,20 +98,19 @@ def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
     x0 = spec.I_POSITION.start
     cos_max = np.cos(np.radians(max_downwind_angle))
 
-    def course(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+    def course(a: int, b: int) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):
-            rho = np.hypot(mean[a:b, x0], mean[a:b, x0 + 1])
-            return (np.nan_to_num(mean[a:b, x0] / rho),
-                    np.nan_to_num(mean[a:b, x0 + 1] / rho))
+            xy = mean[a:b, x0:x0 + 2]
+            return np.nan_to_num(xy / np.hypot(xy[:, :1], xy[:, 1:]))
 
-    # the kite's horizontal direction, summed over the downwind window
-    c_ex = _prefix_sums((course(a, b)[0] for a, b in _blocks(n)), n)
-    c_ey = _prefix_sums((course(a, b)[1] for a, b in _blocks(n)), n)
-    c_nis = c_dof = None
+    # the kite's horizontal direction summed over the downwind window; the NIS and its
+    # degrees of freedom over the health window
+    c_course = _prefix_sums((course(a, b) for a, b in _blocks(n)), n, 2)
+    c_nis = None
     if nis is not None and dof is not None:
-        c_nis = _prefix_sums((np.nan_to_num(np.asarray(nis[a:b], dtype=float))
-                              for a, b in _blocks(n)), n)
-        c_dof = _prefix_sums((np.asarray(dof[a:b], dtype=float) for a, b in _blocks(n)), n)
+        c_nis = _prefix_sums((np.column_stack([np.nan_to_num(np.asarray(nis[a:b], dtype=float)),
+                                               np.asarray(dof[a:b], dtype=float)])
+                              for a, b in _blocks(n)), n, 2)
 
     ok = np.empty(n, dtype=bool)
     for a, b in _blocks(n):
@@ -130,13 +123,11 @@ def converged_flags(mean: np.ndarray, std: np.ndarray, *, speed_std: float,
         # the kite's mean horizontal direction over the window is a wrong solution, however
         # confident (seen on rigid-body logs at 6 m/s: reversed once; 65-80 deg off for a
         # minute after a start-up transient, which a 90 deg bound let through)
-        ex = _window_sums(c_ex, downwind_window, a, b)
-        ey = _window_sums(c_ey, downwind_window, a, b)
+        ex, ey = _window_sums(c_course, downwind_window, a, b).T
         with np.errstate(invalid="ignore", divide="ignore"):
             blk &= ~(ex * wx + ey * wy < cos_max * np.hypot(ex, ey) * np.hypot(wx, wy))
             if c_nis is not None:
-                num = _window_sums(c_nis, window, a, b)
-                den = _window_sums(c_dof, window, a, b)
+                num, den = _window_sums(c_nis, window, a, b).T
                 blk &= ~(num / den > max_nis_per_dof)
         ok[a:b] = blk
     return ok
