@@ -21,6 +21,7 @@ from ..data_formats.results import (  # noqa: F401 - read_results, write_results
     write_results,
     write_results_chunked,
 )
+from ..exceptions import ConfigurationError
 from ..model import spec
 
 #: Core state layout q = (x, v, a, w, c_L, c_D, c_u) (paper, section 2), from the spec.
@@ -130,8 +131,6 @@ class EstimateResult:
             If ``which`` is neither, or is ``filter`` for a smoothed run that did not keep
             the filter's rows (``keep_filter=False``).
         """
-        from ..exceptions import ConfigurationError
-
         if which not in ("best", "filter"):
             raise ConfigurationError(f"which must be best or filter, not {which!r}")
         if (which == "filter" and self.filter_mean is None
