@@ -64,12 +64,12 @@ class KernelClock:
         setattr(module, name, timed)
 
     def _filter(self, args, seconds) -> None:
-        k0, k1 = int(args[23]), int(args[24])  # fx, hx, fxi, hxi, x, S, u, z, ... k0, k1
+        k0, k1 = int(args[24]), int(args[25])  # fx, hx, fxi, hxi, x, S, u, z, zcols, ... k0, k1
         self.filter_s += seconds
         self.filter_steps += k1 - k0
         if self.main is None or k1 - k0 > self.main[1] - self.main[0]:
             self.main = (k0, k1, tuple(a.copy() if isinstance(a, np.ndarray) else a
-                                       for a in args[:18]))
+                                       for a in args[:19]))
 
     def _smooth(self, args, seconds) -> None:
         self.smoother_s += seconds
@@ -94,13 +94,14 @@ def bench_filterpy(main: tuple, steps: int, alpha: float = 0.01, beta: float = 2
     from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
     k0, k1, args = main
-    fx, hx, fxi, hxi, x, S, u, z, Qs, Rs, p, dt, angle = args[:13]
+    fx, hx, fxi, hxi, x, S, u, z, zcols, Qs, Rs, p, dt, angle = args[:14]
     n = x.shape[0]
     rows = range(k0, min(k1, k0 + steps))
-    zz = np.asarray(z[k0:rows.stop], dtype=np.float64)
+    zz = np.full((len(rows), Rs.shape[0]), np.nan)  # the measured columns in all channels
+    zz[:, zcols] = z[k0:rows.stop]
     used = np.isfinite(zz).any(axis=0) & (Rs > 0)
     k_box = [k0]
-    out_x, out_z = np.empty(n), np.empty(z.shape[1])
+    out_x, out_z = np.empty(n), np.empty(Rs.shape[0])
 
     def f(xs, dt_):  # the model's "next input" convention: predict to k with u[k]
         if fxi is not None:

@@ -37,7 +37,7 @@ from kitewind.model import spec
 def channel_residuals(problem, mean: np.ndarray, converged: np.ndarray,
                       every: int = 5) -> dict:
     """Normalised residual statistics per used channel (see the module docstring)."""
-    z = np.asarray(problem.z, dtype=np.float64)
+    z = np.asarray(problem.full_z(), dtype=np.float64)  # the spec's channel order
     model = np.full_like(z, np.nan)
     for k in range(0, len(mean), every):
         if converged[k] and np.all(np.isfinite(mean[k])):

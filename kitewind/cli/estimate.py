@@ -135,7 +135,9 @@ def command(
                                gravity_roll=None if gravity_roll else False,
                                force_model_error=force_model_error,
                                gps_velocity_bias=gps_velocity_bias,
-                               keep_filter=False)  # only the smoothed table is written
+                               keep_filter=False,  # only the smoothed table is written
+                               # a long log's states wait for the writer in a file there
+                               scratch_folder=output.parent)
     with progress_bar("estimating") as progress:
         # three keywords: a call with many keywords is compiled with its arguments packed
         # in a tuple that holds the log for the whole run

@@ -113,6 +113,60 @@ def _nearest(idx: np.ndarray, dist: np.ndarray, values: np.ndarray, n: int) -> n
     return out
 
 
+def _column_keys(frames: dict[str, pd.DataFrame]) -> dict[tuple[str, str], str]:
+    """The timeline's name of each ``(stream, column)``: a variable carried by two streams
+    (``tether_force`` in ``tether`` and ``truth``) keeps the bare name in the first, later
+    ones are keyed ``"<stream>.<variable>"``."""
+    keys: dict[tuple[str, str], str] = {}
+    taken: set[str] = set()
+    for stream, frame in frames.items():
+        for c in frame.columns:
+            key = c if c not in taken else f"{stream}.{c}"
+            keys[stream, c] = key
+            taken.add(key)
+    return keys
+
+
+def log_variables(log: FlightLog) -> dict[str, bool]:
+    """The variables :func:`build_timeline` would make of a log, each with whether it has a
+    sample (what :meth:`Timeline.available` would say; False for labels), without building
+    the timeline."""
+    frames = {k: f for k, f in log.streams.items() if len(f)}
+    out: dict[str, bool] = {}
+    for (stream, c), key in _column_keys(frames).items():
+        column = frames[stream][c].to_numpy()
+        out[key] = (column.dtype.kind in "fiub"
+                    and bool(np.isfinite(np.asarray(column, dtype=np.float64)).any()))
+    return out
+
+
+def clock_rate(log: FlightLog, rate: float | None = None) -> float:
+    """The clock rate :func:`build_timeline` uses: ``rate`` checked, or by default the rate
+    of the fastest ground stream (``tether``, ``winch``), without one the fastest stream.
+    [Hz]
+
+    Raises
+    ------
+    ConfigurationError
+        If ``rate`` is not positive, the log holds no samples, or no stream has two.
+    """
+    frames = {k: f for k, f in log.streams.items() if len(f)}
+    if not frames:
+        raise ConfigurationError("the log holds no samples")
+    if rate is None:
+        candidates = [stream_rate(frames[s]) for s in GROUND_STREAMS if s in frames]
+        candidates = [r for r in candidates if math.isfinite(r)]
+        if not candidates:
+            candidates = [r for r in map(stream_rate, frames.values()) if math.isfinite(r)]
+        if not candidates:
+            raise ConfigurationError("cannot infer a clock rate (every stream has one sample); "
+                                     "pass rate=")
+        rate = max(candidates)
+    if not (isinstance(rate, int | float) and math.isfinite(rate) and rate > 0):
+        raise ConfigurationError(f"rate must be a positive number of Hz, got {rate!r}")
+    return float(rate)
+
+
 def build_timeline(
     log: FlightLog,
     *,
@@ -148,20 +202,7 @@ def build_timeline(
         in the log, or the log holds no samples.
     """
     frames = {k: f for k, f in log.streams.items() if len(f)}
-    if not frames:
-        raise ConfigurationError("the log holds no samples")
-    if rate is None:
-        candidates = [stream_rate(frames[s]) for s in GROUND_STREAMS if s in frames]
-        candidates = [r for r in candidates if math.isfinite(r)]
-        if not candidates:
-            candidates = [r for r in map(stream_rate, frames.values()) if math.isfinite(r)]
-        if not candidates:
-            raise ConfigurationError("cannot infer a clock rate (every stream has one sample); "
-                                     "pass rate=")
-        rate = max(candidates)
-    if not (isinstance(rate, int | float) and math.isfinite(rate) and rate > 0):
-        raise ConfigurationError(f"rate must be a positive number of Hz, got {rate!r}")
-    rate = float(rate)
+    rate = clock_rate(log, rate)
     dt_ns = 1e9 / rate
     t0 = _utc(start, "start") if start is not None else int(log.start.value)
     t1 = _utc(end, "end") if end is not None else int(log.end.value)
@@ -175,10 +216,9 @@ def build_timeline(
     values: dict[str, np.ndarray] = {}
     labels: dict[str, np.ndarray] = {}
     streams: dict[str, str] = {}
+    keys = _column_keys(frames)
     for stream, frame in frames.items():
-        # a variable carried by two streams (tether_force in tether and truth): the first
-        # keeps the bare name, later ones are keyed "<stream>.<variable>"
-        cols = [(c, c if c not in streams else f"{stream}.{c}") for c in frame.columns]
+        cols = [(c, keys[stream, c]) for c in frame.columns]
         cols = [(c, key) for c, key in cols
                 if wanted is None or c in wanted or key in wanted]
         if not cols:

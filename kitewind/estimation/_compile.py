@@ -56,7 +56,7 @@ _i1 = types.int64[::1]
 KERNEL_TYPES: dict[str, tuple[Any, ...]] = {
     "filter_chunk": (
         FX_TYPE, HX_TYPE, FX_INTO_TYPE, HX_INTO_TYPE, types.boolean,
-        _a1, _a2, _a2, _a2, _a2, _a1, _a1, _f64,  # x S u z Qs Rs p dt
+        _a1, _a2, _a2, _a2, _i1, _a2, _a1, _a1, _f64,  # x S u z zcols Qs Rs p dt
         types.boolean[::1], _i1, _i1, _i1, _f64, _f64, _f64, _f64,  # angle .. gate
         _a1, _a1, _i64, _i64, _i64, _i64, _i64,  # xmin xmax fx_off k0 k1 n_total out_off
         _a2, _a2, _a1, types.int32[::1], _i1, _i1, _i1,  # out_x .. stats

@@ -468,13 +468,15 @@ def clamp(x, xmin, xmax):  # pragma: no cover
             x[a] = xmax[a]
 
 
-def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, noise_from,
-                 offset_from, noise_scale_from, gamma, wm, c,
+def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, zcols, Qs, Rs, p, dt, angle,
+                 noise_from, offset_from, noise_scale_from, gamma, wm, c,
                  gate, xmin, xmax, fx_off, k0, k1, n_total, out_off, out_x, out_std, out_nis,
                  out_dof, rej, acc, stats, ck_every, ck_x, ck_S, seg_xf, seg_Sf, seg_Xp,
                  seg_xpr):  # pragma: no cover
     """Run the filter over steps ``k0 ≤ k < k1`` (state ``x, S`` = prior at ``k0``, in place).
 
+    ``z`` holds the measured channels only: its column ``i`` is channel ``zcols[i]`` of the
+    ``len(Rs)`` channels (the others are NaN at every step).
     At each step: measurement update with ``z[k]`` and ``u[k]``, store, then (unless ``k`` is
     the last step of the log) time update to ``k + 1`` with ``u[k + fx_off]`` (``fx_off`` 0
     or 1). Storage is optional:
@@ -485,7 +487,8 @@ def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, n
     estimate at the last step when ``k1 == n_total``).
     """
     n = x.shape[0]
-    m = z.shape[1]
+    m = Rs.shape[0]
+    mz = zcols.shape[0]
     ns = 2 * n
     X = np.empty((ns + 1, n))
     Xp_work = np.empty((ns + 1, n))
@@ -499,6 +502,12 @@ def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, n
     nu = np.empty(m)
     dzb = np.empty(m)
     std = np.empty(n)
+    # the inputs' rows in float64 (a long log stores them in float32; the model takes float64)
+    nu_in = u.shape[1]
+    uk = np.empty(nu_in)
+    un = np.empty(nu_in)
+    # the step's measurements in all m channels, in the dtype z is stored in
+    zk = np.full(m, np.nan, dtype=z.dtype)
     store_out = out_x.shape[0] > 0
     store_seg = seg_Sf.shape[0] > 0
     for k in range(k0, k1):
@@ -508,7 +517,11 @@ def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, n
                 ck_x[q, a] = x[a]
                 for b in range(n):
                     ck_S[q, a, b] = S[a, b]
-        nis, dof = measurement_update(hx, hxi, use_into, x, S, u[k], z[k], p, Rs, angle,
+        for a in range(nu_in):
+            uk[a] = u[k, a]
+        for i in range(mz):
+            zk[zcols[i]] = z[k, i]
+        nis, dof = measurement_update(hx, hxi, use_into, x, S, uk, zk, p, Rs, angle,
                                       noise_from, offset_from, noise_scale_from, gamma,
                                       wm, c, gate,
                                       X, Z, A1, A2, v, idx, nu, dzb, rej, acc, stats)
@@ -532,7 +545,9 @@ def filter_chunk(fx, hx, fxi, hxi, use_into, x, S, u, z, Qs, Rs, p, dt, angle, n
                 Xp = seg_Xp[k - k0]
             else:
                 Xp = Xp_work
-            time_update(fx, fxi, use_into, x, S, u[k + fx_off], p, dt, Qs, gamma, wm, c, X, Xp, TU,
+            for a in range(nu_in):
+                un[a] = u[k + fx_off, a]
+            time_update(fx, fxi, use_into, x, S, un, p, dt, Qs, gamma, wm, c, X, Xp, TU,
                         v, xn, stats)
             clamp(x, xmin, xmax)
             if store_seg:

@@ -1,9 +1,16 @@
-"""Give freed memory back to the operating system (glibc's ``malloc_trim``).
+"""Give freed memory back to the operating system (glibc's ``malloc_trim``, Arrow's pool).
 
 Reading a long log makes many small and mid-sized allocations (the MCAP messages, the
 per-stream lists) that glibc's allocator keeps in its heap after they are freed: a 10-hour,
 100 Hz log left 0.36 GB resident after the log was deleted, which ``malloc_trim(0)``
-returned (docs/performance.md). Elsewhere (macOS, Windows, musl) this does nothing.
+returned (docs/performance.md). Elsewhere (macOS, Windows, musl) that part does nothing.
+
+pandas keeps its string columns in Arrow, whose default pool (mimalloc or jemalloc) keeps
+what it freed too: 160 MiB on the same day once the log was read and let go of. When
+pyarrow is loaded, its pool is asked to give that back as well.
+
+:func:`scratch_array` keeps an array in a file instead (a long log's result states), whose
+pages :func:`release_mapped` drops from memory once written or read.
 """
 
 from __future__ import annotations
@@ -11,9 +18,15 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import functools
+import mmap
 import sys
+import tempfile
+from pathlib import Path
+from typing import Any
 
-__all__ = ["release_freed_memory"]
+import numpy as np
+
+__all__ = ["paged_rows", "release_freed_memory", "release_mapped", "scratch_array"]
 
 
 @functools.cache
@@ -31,9 +44,79 @@ def _malloc_trim():  # noqa: ANN202 - a ctypes function or None
 
 
 def release_freed_memory() -> bool:
-    """Return the allocator's free heap pages to the system; True if it could try."""
+    """Return the allocators' free pages to the system; True if glibc's could be asked."""
+    pyarrow = sys.modules.get("pyarrow")  # never imported for this
+    if pyarrow is not None:
+        try:
+            pyarrow.default_memory_pool().release_unused()
+        except (AttributeError, NotImplementedError):  # an old pyarrow, a pool without it
+            pass
     trim = _malloc_trim()
     if trim is None:
         return False
     trim(0)
     return True
+
+
+def scratch_array(shape: tuple[int, ...], dtype: Any, folder: str | Path) -> np.ndarray:
+    """A NaN-filled array kept in a file of ``folder`` instead of in memory.
+
+    The file is unlinked at once (nothing is left behind, even if the process dies); it is
+    mapped shared, so what is written goes to the file and its pages can leave this
+    process's memory (:func:`release_mapped`) and come back from the file when read. The
+    array lives as long as any view of it.
+    """
+    dtype = np.dtype(dtype)
+    size = int(np.prod(shape)) * dtype.itemsize
+    with tempfile.TemporaryFile(dir=folder, prefix="kitewind-states-") as f:
+        f.truncate(max(size, 1))
+        mapping = mmap.mmap(f.fileno(), max(size, 1))  # keeps its own descriptor
+    arr = np.frombuffer(mapping, dtype=dtype, count=int(np.prod(shape))).reshape(shape)
+    flat = arr.reshape(-1)
+    block = max(1, (64 << 20) // dtype.itemsize)
+    for a in range(0, flat.size, block):
+        flat[a:a + block] = np.nan
+        release_mapped(arr)
+    return arr
+
+
+def _mapping(arr: Any) -> mmap.mmap | None:
+    base = arr
+    while base is not None:
+        if isinstance(base, mmap.mmap):
+            return base
+        base = getattr(base, "base", getattr(base, "obj", None))
+    return None
+
+
+def release_mapped(*arrays: Any) -> None:
+    """Drop the pages of file-backed arrays (:func:`scratch_array`) from this process's
+    memory; their contents stay in the file. Does nothing to other arrays."""
+    for arr in arrays:
+        mapping = _mapping(arr) if arr is not None else None
+        if mapping is not None and hasattr(mmap, "MADV_DONTNEED"):
+            mapping.madvise(mmap.MADV_DONTNEED)
+
+
+class _PagedRows:
+    """Row blocks of a file-backed array, copied out; the pages read leave memory after
+    each block (for readers that go through a long array block by block)."""
+
+    def __init__(self, arr: np.ndarray) -> None:
+        self._arr = arr
+        self.shape = arr.shape
+        self.dtype = arr.dtype
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __getitem__(self, key: Any) -> np.ndarray:
+        out = np.array(self._arr[key])
+        release_mapped(self._arr)
+        return out
+
+
+def paged_rows(*arrays: np.ndarray) -> tuple[Any, ...]:
+    """Each array as it is, or, if it is file-backed (:func:`scratch_array`), as a reader of
+    row blocks whose pages leave memory after each read."""
+    return tuple(_PagedRows(a) if _mapping(a) is not None else a for a in arrays)

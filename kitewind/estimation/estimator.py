@@ -20,19 +20,19 @@ import numpy as np
 from .. import model as kite_model
 from ..data_formats.flightlog import FlightLog
 from ..data_formats.systems import System
-from ..data_formats.timeline import Timeline, build_timeline
+from ..data_formats.timeline import Timeline, build_timeline, clock_rate, log_variables
 from ..exceptions import ConfigurationError, EstimationError
 from ..model import spec
-from ._memory import release_freed_memory
+from ._memory import paged_rows, release_freed_memory, release_mapped, scratch_array
 from .converged import converged_flags
-from .flying import find_flying, start_under_tension
+from .flying import FLYING_STREAMS, find_flying, start_under_tension
 from .gps_velocity import VelocityBias, velocity_bias
 from .problem import FilterProblem, build_problem, problem_streams
 from .results import EstimateResult, wind_vector_from
 from .setups import resolve_setup
 from .smoother import run_smoother
 from .srukf import run_filter
-from .startup import STARTUP_STREAMS, initial_state, initialise
+from .startup import STARTUP_STREAMS, initial_state, initialise, start_rows
 from .tuning import Tuning, default_tuning, load_tuning
 
 ProgressCallback = Callable[[int, int], None]
@@ -78,7 +78,7 @@ class EstimatorOptions:
     min_height : float
         Kite height below which the kite is not considered flying. [m]
     low_memory_steps : int
-        Logs with more steps on the filter clock than this store measurements and results
+        Logs with more steps on the filter clock than this store inputs, measurements and results
         in float32 (half the memory; the filter and smoother compute in float64). [-]
     smoother_cache_mb : float
         Memory the smoother may use to keep the forward pass's per-step factors instead of
@@ -90,6 +90,12 @@ class EstimatorOptions:
         (:meth:`EstimateResult.to_frame` with ``which="filter"``). Without them the result
         holds half the rows (``kitewind estimate`` writes only the smoothed table, and
         keeps none). [-]
+    scratch_folder : str or Path, optional
+        A folder where a long log's result states (above ``low_memory_steps``) are kept in a
+        file instead of in memory: 0.44 GB less resident on a 10-hour, 100 Hz day. The file
+        is unlinked as it is made (nothing is left behind) and goes with the result; the
+        folder needs room for it (the Parquet table is larger). ``kitewind estimate`` uses
+        the output's folder. Default: in memory.
     tuning : Tuning, dict, str or Path, optional
         Process and sensor noise (:mod:`kitewind.estimation.tuning`): a :class:`Tuning`, a
         mapping of its keys over the system's default tuning, or a YAML/JSON file. Default:
@@ -215,6 +221,7 @@ class EstimatorOptions:
     low_memory_steps: int = 1_000_000
     smoother_cache_mb: float = 512.0
     keep_filter: bool = True
+    scratch_folder: str | Path | None = None
     tuning: Tuning | dict | str | Path | None = None
 
 
@@ -292,14 +299,26 @@ def estimate(log: FlightLog, *, system: System | None = None,
     tuning = _resolve_tuning(opts.tuning, system)
     started = _time.perf_counter()
     angle_model = _angle_model(opts.angle_model, log)
-    timeline = build_timeline(log, rate=opts.rate)
+    release_freed_memory()  # what reading the log left in the heaps
+    variables = log_variables(log)
+    available = {name for name, has in variables.items() if has}
+    selection = resolve_setup(opts.setup, available)
+    # the filter clock gets only the streams the run reads (not a ground setup's GPS
+    # velocity, pitot or accelerometer, nor the labels)
+    wanted = (problem_streams(selection.used) | set(STARTUP_STREAMS) | set(SPAN_STREAMS))
+    # the clock of the whole log; then the streams with nothing wanted are let go of (when
+    # the caller handed the log over: 165 MiB of a 10-hour day's pitot and accelerometer)
+    rate, start, end = clock_rate(log, opts.rate), log.start, log.end
+    log = replace(log, streams={k: f for k, f in log.streams.items()
+                                if any(c in wanted for c in f.columns)})
+    release_freed_memory()
+    timeline = build_timeline(log, rate=rate, start=start, end=end,
+                              variables=sorted(wanted & set(variables)))
     # nothing reads the log from here on: let go of it, so that a caller that passed it
     # without keeping it (the CLI) gets its memory back before the filter problem is built
     # (a 10-hour, 100 Hz day: the start-up's peak, docs/performance.md)
     del log
-    release_freed_memory()  # and what reading the log left in the heap
-    available = {name for name in timeline.values if timeline.available(name)}
-    selection = resolve_setup(opts.setup, available)
+    release_freed_memory()  # and what building the clock left in the heap
 
     flying = find_flying(timeline, min_force=opts.min_tether_force, min_height=opts.min_height)
     if flying is None:
@@ -355,10 +374,18 @@ def estimate(log: FlightLog, *, system: System | None = None,
                                 tuning=tuning, layout=layout,
                                 model_options={**model_options, "angle_model": model},
                                 dtype=dtype)
+        last = k_pass == passes - 1
+        if last:
+            # only the start-up reads the timeline from here on: let go of the streams it
+            # does not (they may share memory with the log's; 0.4 GB on a 10-hour, 100 Hz
+            # day), and of what building the problem left in the heap
+            timeline = replace(timeline, values={k: v for k, v in timeline.values.items()
+                                                 if k in STARTUP_STREAMS}, labels={})
+            release_freed_memory()
         if vbias is None:
             vbias = _gps_velocity_bias(problem)
         if opts.gps_velocity_bias and vbias is not None:
-            problem.z[:, spec.Z_GPS_VELOCITY] -= vbias.applied
+            problem.z[:, problem.positions(spec.Z_GPS_VELOCITY)] -= vbias.applied
         if turn is not None:
             problem.u[:, kite_model.U_SAG_ELEVATION] = turn[:, 0]
             problem.u[:, kite_model.U_SAG_AZIMUTH] = turn[:, 1]
@@ -367,7 +394,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
         S0 = np.diag(layout.initial_std())
         if opts.initial_wind is not None:
             wind0 = wind_vector_from(*opts.initial_wind, site.x_axis_azimuth)
-            x0 = initial_state(problem.z, problem.u, wind=wind0, system=system, dt=dt,
+            x0 = initial_state(problem.full_z(start_rows(problem)), problem.u, wind=wind0,
+                               system=system, dt=dt,
                                layout=layout, p=problem.p)
             init_info = {"method": "given", "speed": opts.initial_wind[0],
                          "direction_deg": math.degrees(opts.initial_wind[1]) % 360.0}
@@ -377,23 +405,20 @@ def estimate(log: FlightLog, *, system: System | None = None,
                                        anemometer_height=site.anemometer_height,
                                        init_seconds=opts.init_seconds, S0=S0,
                                        alpha=opts.alpha, beta=opts.beta, kappa=opts.kappa)
-        last = k_pass == passes - 1
         run_opts = opts if last else replace(opts, smooth=True)
         if last:
-            # nothing reads the timeline's streams from here on: let go of them (they
-            # may share memory with the log's), and of what building the problem left in
-            # the heap
+            # nothing reads the timeline's streams from here on
             timeline = replace(timeline, values={}, labels={})
             release_freed_memory()
         if mean is None:
             # the passes write their rows straight into the result's arrays (views of the
             # flying part): no second copy of a long log's states. Allocated only now, after
             # the start-up and once the log is let go of (a lower peak).
-            mean = np.full((n_total, n), np.nan, dtype=dtype)
-            std = np.full((n_total, n), np.nan, dtype=dtype)
+            # A long log's may live in a file instead (scratch_folder).
+            store = _state_store(opts, dtype)
+            mean, std = store((n_total, n)), store((n_total, n))
             if opts.smooth and opts.keep_filter:
-                fmean = np.full((n_total, n), np.nan, dtype=dtype)
-                fstd = np.full((n_total, n), np.nan, dtype=dtype)
+                fmean, fstd = store((n_total, n)), store((n_total, n))
         out = _run(x0, S0, problem, opts=run_opts,
                    n_burn=min(int(opts.burn_in_seconds / dt), problem.n_steps - 1),
                    progress=progress if last else None,
@@ -406,8 +431,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         if not last:
             p_line = kite_model.pack_parameters(system, layout=layout,
                                                 **{**model_options, "angle_model": "line"})
-            turn = kite_model.line_turn(np.ascontiguousarray(mean[seg], dtype=np.float64),
-                                        problem.u, p_line)
+            turn = _line_turn(mean[seg], problem.u, p_line)
             bad = ~np.isfinite(turn[:, 0])
             turn[bad] = 0.0
             pass_info[-1]["mean_turn_deg"] = float(np.degrees(np.nanmean(
@@ -423,11 +447,11 @@ def estimate(log: FlightLog, *, system: System | None = None,
     flags = dict(speed_std=opts.converged_speed_std, direction_std=opts.converged_direction_std,
                  nis=nis, dof=dof, window=int(round(30.0 * timeline.rate)),
                  downwind_window=int(round(600.0 * timeline.rate)))
-    converged = converged_flags(mean, std, **flags)
+    converged = converged_flags(*paged_rows(mean, std), **flags)
     converged[i0:i0 + out["n_burn"]] = False
     fconverged = None
     if fmean is not None:
-        fconverged = converged_flags(fmean, fstd, **flags)
+        fconverged = converged_flags(*paged_rows(fmean, fstd), **flags)
         fconverged[i0:i0 + out["n_burn"]] = False
 
     runtime = _time.perf_counter() - started
@@ -467,7 +491,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "source": source,
         "log_format": log_format,
         "options": {k: v for k, v in opts.__dict__.items()
-                    if k not in ("initial_wind", "tuning")},
+                    if k not in ("initial_wind", "tuning", "scratch_folder")},
     }
     return EstimateResult(time=timeline.time, mean=mean, std=std, nis=nis, dof=dof,
                           converged=converged, x_axis_azimuth=site.x_axis_azimuth,
@@ -477,6 +501,13 @@ def estimate(log: FlightLog, *, system: System | None = None,
 
 
 # --------------------------------------------------------------------------- pieces
+
+#: The timeline streams :func:`estimate` reads itself before the problem is built: the
+#: flying part (:data:`~kitewind.estimation.flying.FLYING_STREAMS`), the winch mode, the
+#: depower states and the profile's reference height.
+SPAN_STREAMS: tuple[str, ...] = (*FLYING_STREAMS, "winch_torque", "tether_reelout_speed",
+                                 "tether_length", "depower_input", "gps_position_z",
+                                 "tether_elevation")
 
 #: Log metadata values of ``tether_angle_source`` whose angles are chords to the kite.
 _CHORD_SOURCES = ("kite-gps", "chord")
@@ -616,6 +647,7 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
         def sink(a: int, b: int, x_block: np.ndarray, std_block: np.ndarray) -> None:
             x_rows[start + a:start + b] = x_block
             std_rows[start + a:start + b] = std_block
+            release_mapped(x_rows, std_rows)  # rows kept in a file leave memory
         return sink
 
     if smooth:
@@ -639,12 +671,37 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
             "n_burn": start, "numerics": numerics}
 
 
+def _line_turn(x: np.ndarray, u: np.ndarray, p: np.ndarray, *,
+               block: int = 65536) -> np.ndarray:
+    """:func:`kitewind.model.line_turn` of every row, block by block in float64 (a long
+    log's states and inputs are float32; a whole float64 copy of them would be 0.7 GB on a
+    10-hour, 100 Hz day). The turn is row by row, so the blocks give the same rows."""
+    out = np.empty((x.shape[0], 3))
+    for a in range(0, x.shape[0], block):
+        b = min(a + block, x.shape[0])
+        out[a:b] = kite_model.line_turn(np.ascontiguousarray(x[a:b], dtype=np.float64),
+                                        np.ascontiguousarray(u[a:b], dtype=np.float64), p)
+    return out
+
+
+def _state_store(opts: EstimatorOptions, dtype: Any) -> Callable[[tuple[int, int]], np.ndarray]:
+    """How the result's state arrays are made: NaN-filled, in memory or (a long log's, with a
+    ``scratch_folder``) in a file."""
+    folder = opts.scratch_folder
+    if folder is None or np.dtype(dtype) != np.float32:
+        return lambda shape: np.full(shape, np.nan, dtype=dtype)
+    if not Path(folder).is_dir():
+        raise ConfigurationError(f"scratch_folder {folder}: no such folder")
+    return lambda shape: scratch_array(shape, dtype, folder)
+
+
 def _gps_velocity_bias(problem: FilterProblem) -> VelocityBias | None:
     """The GPS velocity's offset from the track on the filter clock (None when the setup
     does not use both)."""
     if not {"gps_position_x", "gps_velocity_x"} <= set(problem.used):
         return None
-    return velocity_bias(problem.z[:, spec.Z_GPS_POSITION], problem.z[:, spec.Z_GPS_VELOCITY],
+    return velocity_bias(problem.channel(spec.Z_GPS_POSITION),
+                         problem.channel(spec.Z_GPS_VELOCITY),
                          problem.dt)
 
 

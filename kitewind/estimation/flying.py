@@ -6,7 +6,12 @@ import numpy as np
 
 from ..data_formats.timeline import Timeline
 
-__all__ = ["fill_gaps", "find_flying", "start_under_tension"]
+__all__ = ["FLYING_STREAMS", "fill_gaps", "find_flying", "start_under_tension"]
+
+
+#: The timeline streams :func:`find_flying` and :func:`start_under_tension` read.
+FLYING_STREAMS: tuple[str, ...] = ("tether_force", "gps_position_z", "tether_length",
+                                   "tether_elevation")
 
 
 def fill_gaps(values: np.ndarray) -> np.ndarray:

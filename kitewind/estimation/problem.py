@@ -25,7 +25,8 @@ from .setups import SOURCE_VARIABLE
 from .tuning import Tuning
 
 __all__ = ["FilterProblem", "INPUT_STREAMS", "MODEL_FUNCTIONS", "build_inputs",
-           "build_measurements", "build_problem", "problem_streams"]
+           "build_measurement_columns", "build_measurements", "build_problem",
+           "problem_streams"]
 
 #: The timeline streams :func:`build_inputs` reads (it refuses any other).
 INPUT_STREAMS: tuple[str, ...] = ("steering_input", "tether_length", "kite_distance",
@@ -49,8 +50,10 @@ class FilterProblem:
         State vector of the run.
     u : ndarray, shape (N, NU)
         Model inputs (``U_*`` of :mod:`kitewind.model.pointmass`).
-    z : ndarray, shape (N, NZ)
-        Measurements in the spec's channel order; NaN where not used or not available.
+    z : ndarray, shape (N, len(z_columns))
+        Measurements of the channels ``z_columns`` (the used ones, in the spec's order);
+        NaN where not available. :meth:`channel` and :meth:`full_z` give them in the
+        spec's channel order.
     p : ndarray, shape (NP,)
         Model parameters (:func:`kitewind.model.pack_parameters`).
     Qs : ndarray, shape (n, n)
@@ -75,6 +78,8 @@ class FilterProblem:
         Channels that are measurements (inputs excluded).
     as_inputs : tuple of str
         Channels the model takes as inputs instead (reel-speed mode).
+    z_columns : ndarray of int, shape (mz,)
+        The spec channel of each column of ``z``.
     """
 
     layout: spec.Layout
@@ -93,23 +98,64 @@ class FilterProblem:
     mode: str
     used: tuple[str, ...]
     as_inputs: tuple[str, ...]
+    z_columns: np.ndarray
 
     @property
     def n_steps(self) -> int:
         """Number of filter steps."""
         return self.z.shape[0]
 
+    def channel(self, index: int | slice) -> np.ndarray:
+        """Spec channel(s) ``index`` over all steps: a view of ``z``'s column where it is
+        stored, NaN where the channel is not measured."""
+        wanted = np.arange(spec.NZ)[index]
+        where = {int(j): i for i, j in enumerate(self.z_columns)}
+        if np.ndim(wanted) == 0:
+            j = int(wanted)
+            if j in where:
+                return self.z[:, where[j]]
+            return np.full(self.n_steps, np.nan, dtype=self.z.dtype)
+        if all(int(j) in where for j in wanted):
+            cols = [where[int(j)] for j in wanted]
+            if cols == list(range(cols[0], cols[0] + len(cols))):
+                return self.z[:, cols[0]:cols[-1] + 1]
+        return np.column_stack([self.channel(int(j)) for j in wanted])
+
+    def positions(self, index: int | slice) -> np.ndarray:
+        """The columns of ``z`` that hold spec channel(s) ``index``.
+
+        Raises
+        ------
+        KeyError
+            If one of them is not measured (not stored).
+        """
+        where = {int(j): i for i, j in enumerate(self.z_columns)}
+        wanted = np.atleast_1d(np.arange(spec.NZ)[index])
+        missing = [spec.CHANNEL_NAMES[int(j)] for j in wanted if int(j) not in where]
+        if missing:
+            raise KeyError(f"channels {missing} are not measured in this problem")
+        return np.array([where[int(j)] for j in wanted], dtype=np.int64)
+
+    def full_z(self, n: int | None = None) -> np.ndarray:
+        """The first ``n`` steps (all by default) of ``z`` in the spec's channel order
+        (NaN where a channel is not measured), in ``z``'s dtype."""
+        rows = self.z if n is None else self.z[:n]
+        out = np.full((rows.shape[0], spec.NZ), np.nan, dtype=self.z.dtype)
+        out[:, self.z_columns] = rows
+        return out
+
     def filter_kwargs(self, *, alpha: float, beta: float, kappa: float) -> dict[str, Any]:
         """Keyword arguments of :func:`~kitewind.estimation.srukf.run_filter` (no x0, S0)."""
-        return dict(u=self.u, z=self.z, Qs=self.Qs, Rs=self.Rs, p=self.p, dt=self.dt,
+        return dict(u=self.u, z=self.z, z_columns=self.z_columns, Qs=self.Qs, Rs=self.Rs,
+                    p=self.p, dt=self.dt,
                     angle_mask=self.angle_mask, alpha=alpha, beta=beta, kappa=kappa,
                     x_min=self.x_min, x_max=self.x_max, noise_from=self.noise_from,
                     offset_from=self.offset_from, noise_scale_from=self.noise_scale_from,
                     **MODEL_FUNCTIONS)
 
     def head(self, n: int) -> FilterProblem:
-        """The first ``n`` steps (the start-up window)."""
-        return _replace(self, u=self.u[:n], z=self.z[:n])
+        """The first ``n`` steps (the start-up window), with the inputs in float64."""
+        return _replace(self, u=np.asarray(self.u[:n], dtype=np.float64), z=self.z[:n])
 
 
 def _replace(problem: FilterProblem, **changes: Any) -> FilterProblem:
@@ -128,7 +174,7 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
-                 kcu_distance: float = 0.0) -> np.ndarray:
+                 kcu_distance: float = 0.0, dtype: Any = np.float64) -> np.ndarray:
     """Model inputs ``u`` (N, NU) in the layout of :mod:`kitewind.model` (``U_*``).
 
     Inputs are interpolated over gaps (they drive the model, they are not measurements):
@@ -139,6 +185,10 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
     mean, 2.1 m std on a 2025 V3 flight, Kitepower's own analysis), and pinning the kite to
     the drum length would put it on the wrong sphere.
 
+    Each column is computed in float64 and stored in ``dtype`` (float32 for a long log: half
+    the memory; the filter computes in float64), one column at a time, so that no more than
+    a few float64 series are alive at once.
+
     Raises
     ------
     EstimationError
@@ -147,7 +197,6 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
     v = timeline.values
     n = seg.stop - seg.start
     dt = timeline.dt
-    zeros = np.zeros(n)
 
     def get(name: str) -> np.ndarray | None:
         if name not in INPUT_STREAMS:  # problem_streams() would not keep it
@@ -156,11 +205,11 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
             return fill_gaps(v[name][seg])
         return None
 
-    steering = get("steering_input")
     length = get("tether_length")
     distance = get("kite_distance")
     if distance is not None:
         length = distance - kcu_distance
+    del distance
     speed = get("tether_reelout_speed")
     if length is None and speed is None:
         raise EstimationError("the log has neither tether_length nor tether_reelout_speed")
@@ -169,10 +218,23 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
         # radius puts the kite on the wrong sphere: say so instead
         raise EstimationError("the log has no tether_length: the estimator needs it to place "
                               "the kite (reel-out speed alone fixes it only up to a constant)")
+    u = np.empty((n, kite_model.NU), dtype=dtype)
     if speed is None:
         speed = np.gradient(_smooth(length, max(int(1.0 / dt), 1)), dt)
-    accel = np.gradient(_smooth(speed, max(int(0.5 / dt), 1)), dt)
+    u[:, kite_model.U_LENGTH] = length
+    del length
+    u[:, kite_model.U_REELOUT_ACCELERATION] = np.gradient(
+        _smooth(speed, max(int(0.5 / dt), 1)), dt)
+    u[:, kite_model.U_REELOUT_SPEED] = speed
+    del speed
+    steering = get("steering_input")
+    u[:, kite_model.U_STEERING] = 0.0 if steering is None else steering
+    del steering
     torque = get("winch_torque")
+    u[:, kite_model.U_TORQUE] = 0.0 if torque is None else torque
+    del torque
+    u[:, kite_model.U_MODE] = (kite_model.MODE_TORQUE if mode == "torque"
+                               else kite_model.MODE_REEL_SPEED)
     # tension of the line whose ground angles are measured: its own load cell on a multi-line
     # system, else the total; smoothed over a second, because the sag it sets is
     # deflection = load / tension and a raw 100 N noise on a 250 N reel-in tension would put
@@ -180,17 +242,10 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
     angle_tension = get("tether_force_main")
     if angle_tension is None:
         angle_tension = get("tether_force")
-    if angle_tension is not None:
-        angle_tension = _smooth(angle_tension, max(int(round(1.0 / dt)), 1))
-    u = np.empty((n, kite_model.NU))
-    u[:, kite_model.U_STEERING] = zeros if steering is None else steering
-    u[:, kite_model.U_LENGTH] = length
-    u[:, kite_model.U_REELOUT_SPEED] = speed
-    u[:, kite_model.U_REELOUT_ACCELERATION] = accel
-    u[:, kite_model.U_TORQUE] = zeros if torque is None else torque
-    u[:, kite_model.U_MODE] = (kite_model.MODE_TORQUE if mode == "torque"
-                               else kite_model.MODE_REEL_SPEED)
-    u[:, kite_model.U_ANGLE_TENSION] = np.nan if angle_tension is None else angle_tension
+    u[:, kite_model.U_ANGLE_TENSION] = (
+        np.nan if angle_tension is None
+        else _smooth(angle_tension, max(int(round(1.0 / dt)), 1)))
+    del angle_tension
     u[:, kite_model.U_DEPOWER] = depower_fraction(get("depower_input"))
     u[:, kite_model.U_SAG_ELEVATION] = np.nan
     u[:, kite_model.U_SAG_AZIMUTH] = np.nan
@@ -229,6 +284,22 @@ def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...], *,
     return z
 
 
+def build_measurement_columns(timeline: Timeline, seg: slice, used: tuple[str, ...], *,
+                              dtype: Any = np.float64) -> tuple[np.ndarray, np.ndarray]:
+    """The columns of :func:`build_measurements` that are ``used`` only, and the spec
+    channel of each (a ground setup measures 3-5 of the spec's 21 channels: the rest of a
+    long log's matrix would be NaN)."""
+    columns = np.array([j for j, ch in enumerate(spec.CHANNELS) if ch.name in used],
+                       dtype=np.int64)
+    n = seg.stop - seg.start
+    z = np.empty((n, columns.size), dtype=dtype)
+    for i, j in enumerate(columns):
+        ch = spec.CHANNELS[j]
+        src = timeline.values[SOURCE_VARIABLE[ch.name]][seg]
+        z[:, i] = src**2 if ch.transform == "square" else src
+    return z, columns
+
+
 def problem_streams(used: tuple[str, ...]) -> frozenset[str]:
     """The timeline streams :func:`build_problem` reads for the channels ``used``."""
     return frozenset(INPUT_STREAMS) | {SOURCE_VARIABLE[c] for c in used}
@@ -260,7 +331,8 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
         Keyword options of :func:`kitewind.model.pack_parameters` (angle and force
         models, profile law and reference height, all lines).
     dtype : numpy dtype
-        Of the measurements ``z`` (float32 for a long log: half the memory).
+        Of the inputs ``u`` and measurements ``z`` (float32 for a long log: half the
+        memory; the filter computes in float64).
     """
     as_inputs: tuple[str, ...] = ()
     if mode == "reel-speed":
@@ -269,8 +341,8 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
         as_inputs = tuple(c for c in ("tether_length", "tether_reelout_speed") if c in used)
         used = tuple(c for c in used if c not in as_inputs)
     u = build_inputs(timeline, seg, mode=mode,
-                     kcu_distance=float(getattr(system, "kcu_distance", 0.0)))
-    z = build_measurements(timeline, seg, used, dtype=dtype)
+                     kcu_distance=float(getattr(system, "kcu_distance", 0.0)), dtype=dtype)
+    z, z_columns = build_measurement_columns(timeline, seg, used, dtype=dtype)
     options = dict(model_options or {})
     p = kite_model.pack_parameters(system, layout=layout, **options)
     # the filter adds the line's turn at the prior mean only for the frozen line model; in
@@ -286,4 +358,4 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
                          offset_from=offset_from,
                          noise_scale_from=spec.NOISE_SCALE_FROM.copy(),
                          dt=timeline.dt, mode=mode, used=used,
-                         as_inputs=as_inputs)
+                         as_inputs=as_inputs, z_columns=z_columns)

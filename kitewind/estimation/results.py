@@ -23,6 +23,7 @@ from ..data_formats.results import (  # noqa: F401 - read_results, write_results
 )
 from ..exceptions import ConfigurationError
 from ..model import spec
+from ._memory import release_mapped
 
 #: Core state layout q = (x, v, a, w, c_L, c_D, c_u) (paper, section 2), from the spec.
 STATE_COLUMNS: tuple[str, ...] = tuple(s.name for s in spec.STATES[:spec.N_CORE])
@@ -171,10 +172,14 @@ class EstimateResult:
 
     def _block(self, a: int, b: int) -> pd.DataFrame:
         """Rows ``a ≤ k < b`` of :meth:`to_frame` (every column is computed row by row)."""
-        return results_frame(self.time[a:b], self.mean[a:b], self.std[a:b],
-                             nis=self.nis[a:b], converged=self.converged[a:b],
-                             x_axis_azimuth=self.x_axis_azimuth, names=self.state_names,
-                             profile=self.profile)
+        frame = results_frame(self.time[a:b], self.mean[a:b], self.std[a:b],
+                              nis=self.nis[a:b], converged=self.converged[a:b],
+                              x_axis_azimuth=self.x_axis_azimuth, names=self.state_names,
+                              profile=self.profile)
+        # states kept in a file (a long log's, ``scratch_folder``): the block's pages leave
+        # memory once it is built
+        release_mapped(self.mean, self.std)
+        return frame
 
 
 def wind_std(mean: np.ndarray, std: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -100,7 +100,7 @@ def run_smoother(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any,
                  hx_into: Any = None, return_filter: bool = True,
                  gate_mode: str = "reject", noise_from: Any = None,
                  offset_from: Any = None, noise_scale_from: Any = None,
-                 cache_bytes: int = 0) -> SmootherResult:
+                 z_columns: Any = None, cache_bytes: int = 0) -> SmootherResult:
     """Run the square-root UKF forward and the unscented RTS smoother backward.
 
     Parameters
@@ -154,11 +154,11 @@ noise_scale_from
                     gate_probability=gate_probability, x_min=x_min, x_max=x_max,
                     fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into,
                     gate_mode=gate_mode, noise_from=noise_from, offset_from=offset_from,
-                    noise_scale_from=noise_scale_from)
+                    noise_scale_from=noise_scale_from, z_columns=z_columns)
     dtype = _check_dtype(dtype)
     if int(checkpoint_every) < 1:
         raise ConfigurationError(f"checkpoint_every must be >= 1, got {checkpoint_every}")
-    N, n, m = prob.n_steps, prob.n, prob.z.shape[1]
+    N, n, m = prob.n_steps, prob.n, prob.Rs.shape[0]
     K = min(int(checkpoint_every), N)
     chunk = max(int(chunk), 1)
     n_seg = -(-N // K)

@@ -144,6 +144,7 @@ class _Problem:
     S0: np.ndarray
     u: np.ndarray
     z: np.ndarray
+    zcols: np.ndarray
     Qs: np.ndarray
     Rs: np.ndarray
     p: np.ndarray
@@ -171,10 +172,9 @@ class _Problem:
 
     def kernel_head(self) -> tuple[Any, ...]:
         w = self.weights
-        return (self.u, self.z, self.Qs, self.Rs, self.p, self.dt, self.angle, self.noise_from,
-                self.offset_from, self.noise_scale_from, w.gamma, w.wm, w.c, self.gate,
-                self.xmin, self.xmax,
-                self.fx_off)
+        return (self.u, self.z, self.zcols, self.Qs, self.Rs, self.p, self.dt, self.angle,
+                self.noise_from, self.offset_from, self.noise_scale_from, w.gamma, w.wm, w.c,
+                self.gate, self.xmin, self.xmax, self.fx_off)
 
 
 def _f64(a: Any, name: str, ndim: int, *, allow_f32: bool = False) -> np.ndarray:
@@ -194,7 +194,7 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
              fx_next_input: bool = False, fx_into: Any = None,
              hx_into: Any = None, gate_mode: str = "reject",
              noise_from: Any = None, offset_from: Any = None,
-             noise_scale_from: Any = None) -> _Problem:
+             noise_scale_from: Any = None, z_columns: Any = None) -> _Problem:
     check_model_function(fx, "fx")
     check_model_function(hx, "hx")
     if (fx_into is None) != (hx_into is None):
@@ -212,16 +212,26 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
     if Qsa.shape != (n, n):
         raise ConfigurationError(f"Qs must have shape ({n}, {n}), got {Qsa.shape}")
     za = _f64(z, "z", 2, allow_f32=True)  # float32 z is used as is (memory)
-    ua = _f64(u, "u", 2)
+    ua = _f64(u, "u", 2, allow_f32=True)  # float32 u too (the kernel widens each row)
     if ua.shape[0] != za.shape[0]:
         raise ConfigurationError(
             f"u and z must have the same number of steps, got {ua.shape[0]} and {za.shape[0]}")
     if za.shape[0] < 1:
         raise ConfigurationError("z has no steps")
-    m = za.shape[1]
     Rsa = np.array(Rs, dtype=np.float64, order="C").reshape(-1)
-    if Rsa.shape != (m,):
-        raise ConfigurationError(f"Rs must have shape ({m},), got {Rsa.shape}")
+    if z_columns is None:
+        m = za.shape[1]
+        zcols = np.arange(m, dtype=np.int64)
+        if Rsa.shape != (m,):
+            raise ConfigurationError(f"Rs must have shape ({m},), got {Rsa.shape}")
+    else:
+        m = Rsa.shape[0]
+        zcols = np.array(z_columns, dtype=np.int64).reshape(-1)
+        if (zcols.shape != (za.shape[1],) or np.any(zcols < 0) or np.any(zcols >= m)
+                or np.unique(zcols).size != zcols.size):
+            raise ConfigurationError(
+                f"z_columns must name one distinct channel in 0 .. {m - 1} (the entries of "
+                f"Rs) for each of the {za.shape[1]} columns of z")
     if not (np.all(np.isfinite(Rsa)) and np.all(Rsa >= 0.0)):
         raise ConfigurationError("Rs must be finite and non-negative")
     for name, arr in (("x0", x0a), ("S0", S0a), ("Qs", Qsa)):
@@ -273,22 +283,25 @@ def _prepare(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, Rs:
     xmax = bound(x_max, np.inf, "x_max")
     if np.any(xmin > xmax):
         raise ConfigurationError("x_min must not exceed x_max")
-    # Check the model contract once, from Python, before the compiled loop trusts it.
-    x_try = fx(x0a, ua[0], pa, float(dt))
+    # Check the model contract once, from Python, before the compiled loop trusts it (in
+    # float64, as the loop calls it).
+    u0 = np.array(ua[0], dtype=np.float64)
+    x_try = fx(x0a, u0, pa, float(dt))
     if np.shape(x_try) != (n,):
         raise ConfigurationError(f"fx returned shape {np.shape(x_try)}, expected ({n},)")
-    z_try = hx(x0a, ua[0], pa)
+    z_try = hx(x0a, u0, pa)
     if np.shape(z_try) != (m,):
         raise ConfigurationError(
-            f"hx returned shape {np.shape(z_try)}, expected ({m},) (the columns of z)")
+            f"hx returned shape {np.shape(z_try)}, expected ({m},) (one per entry of Rs)")
     if fx_into is not None:
-        out_x = fx_into(x0a, ua[0], pa, float(dt), np.empty(n))
-        out_z = hx_into(x0a, ua[0], pa, np.empty(m))
+        out_x = fx_into(x0a, u0, pa, float(dt), np.empty(n))
+        out_z = hx_into(x0a, u0, pa, np.empty(m))
         if not (np.array_equal(out_x, x_try, equal_nan=True)
                 and np.array_equal(out_z, z_try, equal_nan=True)):
             raise ConfigurationError("fx_into/hx_into disagree with fx/hx at x0")
     return _Problem(fx=fx, hx=hx, fx_into=fx_into, hx_into=hx_into,
-                    x0=np.clip(x0a, xmin, xmax), S0=S0a, u=ua, z=za, Qs=Qsa, Rs=Rsa, p=pa,
+                    x0=np.clip(x0a, xmin, xmax), S0=S0a, u=ua, z=za, zcols=zcols, Qs=Qsa,
+                    Rs=Rsa, p=pa,
                     dt=float(dt), angle=angle, noise_from=nf, offset_from=of,
                     noise_scale_from=nsf,
                     weights=weights, gate=gate, xmin=xmin,
@@ -309,7 +322,8 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
                sink: BlockSink | None = None, fx_next_input: bool = False,
                fx_into: Any = None, hx_into: Any = None,
                gate_mode: str = "reject", noise_from: Any = None,
-               offset_from: Any = None, noise_scale_from: Any = None) -> FilterResult:
+               offset_from: Any = None, noise_scale_from: Any = None,
+               z_columns: Any = None) -> FilterResult:
     """Run the square-root unscented Kalman filter over a whole log.
 
     Parameters
@@ -321,9 +335,11 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
     S0 : array_like, shape (n, n)
         Lower-triangular square root of the prior covariance, ``P0 = S0 S0ᵀ``.
     u : array_like, shape (N, nu)
-        Model input at each step.
-    z : array_like, shape (N, m)
-        Measurements; NaN where a measurement is not available at a step. A float32 array is
+        Model input at each step. A float32 array is used without a float64 copy too (each
+        row is widened to float64 before the model sees it).
+    z : array_like, shape (N, m) or (N, mz)
+        Measurements; NaN where a measurement is not available at a step (``mz`` columns
+        with ``z_columns``). A float32 array is
         used without a float64 copy (half the memory of a long log); the arithmetic is float64.
     Qs : array_like, shape (n, n)
         Lower-triangular square root of the additive process noise per step.
@@ -380,6 +396,11 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
         Sensor noise that follows a state: ``noise_scale_from[j] = i >= 0`` multiplies
         ``Rs[j]`` by ``hx(x̄)[i]`` (at the mean sigma point; ignored unless positive);
         ``-1`` for none.
+    z_columns : array_like of int, shape (mz,), optional
+        ``z`` holds only some channels: its column ``i`` is channel ``z_columns[i]`` of the
+        ``m = len(Rs)`` channels (``hx``'s outputs), the others are missing at every step.
+        A log that measures few of many channels then stores only those (a long log's
+        memory). Default: ``z`` has all ``m`` columns.
 
     Returns
     -------
@@ -397,9 +418,9 @@ def run_filter(fx: Any, hx: Any, *, x0: Any, S0: Any, u: Any, z: Any, Qs: Any, R
                     gate_probability=gate_probability, x_min=x_min, x_max=x_max,
                     fx_next_input=fx_next_input, fx_into=fx_into, hx_into=hx_into,
                     gate_mode=gate_mode, noise_from=noise_from, offset_from=offset_from,
-                    noise_scale_from=noise_scale_from)
+                    noise_scale_from=noise_scale_from, z_columns=z_columns)
     dtype = _check_dtype(dtype)
-    N, n, m = prob.n_steps, prob.n, prob.z.shape[1]
+    N, n, m = prob.n_steps, prob.n, prob.Rs.shape[0]
     chunk = max(int(chunk), 1)
     x = prob.x0.copy()
     S = prob.S0.copy()

@@ -42,6 +42,19 @@ def _first_position(z: np.ndarray, u: np.ndarray, k: int) -> np.ndarray:
                               math.sin(el)])
 
 
+def start_rows(problem: FilterProblem, fit_seconds: float = 1.0) -> int:
+    """How many of the problem's first steps :func:`initial_state` reads (up to the end of
+    its fit window after the first angle sample), so that it can be given
+    ``problem.full_z(start_rows(problem))`` instead of the whole log in the spec's layout."""
+    valid = np.flatnonzero(np.isfinite(problem.channel(_JE))
+                           & np.isfinite(problem.channel(_JA)))
+    if valid.size < 5:  # initial_state then refuses, whatever it is given
+        return problem.n_steps
+    # the fit window after the first sample, and at least the first 5 samples
+    rows = max(int(valid[0]) + max(int(round(fit_seconds / problem.dt)), 40), int(valid[4]))
+    return min(rows + 1, problem.n_steps)
+
+
 def initial_state(z: np.ndarray, u: np.ndarray, *, wind: np.ndarray, system: System,
                   dt: float, layout: spec.Layout, fit_seconds: float = 1.0,
                   optional: dict[str, float] | None = None,
@@ -89,10 +102,11 @@ def initial_state(z: np.ndarray, u: np.ndarray, *, wind: np.ndarray, system: Sys
     for name in layout.optional:
         q[layout.index(name)] = values[name]
     if p is not None:
-        q = _undo_line_sag(q, z[k0], u[k0], p)
+        u0 = np.asarray(u[k0:k0 + 1], dtype=np.float64)  # a long log's inputs are float32
+        q = _undo_line_sag(q, z[k0], u0[0], p)
         i = layout.index("elevation_turn")
         if i >= 0:  # start the turn states at the quasi-static line's
-            turn = kite_model.line_turn(q[None, :].copy(), u[k0:k0 + 1], _line_params(p))
+            turn = kite_model.line_turn(q[None, :].copy(), u0, _line_params(p))
             if np.all(np.isfinite(turn[0, :2])):
                 q[i], q[i + 1] = turn[0, 0], turn[0, 1]
     if valid[0] > 0:
@@ -181,10 +195,11 @@ def initialise(problem: FilterProblem, timeline: Timeline, seg: slice, *, system
     EstimationError
         If the start-up window holds too few angle samples, or no candidate run is healthy.
     """
-    z, u, dt, layout = problem.z, problem.u, problem.dt, problem.layout
-    n_init = min(int(init_seconds / dt), z.shape[0])
-    az = z[:n_init, _JA]
-    el = z[:n_init, _JE]
+    u, dt, layout = problem.u, problem.dt, problem.layout
+    n_init = min(int(init_seconds / dt), problem.n_steps)
+    az = problem.channel(_JA)[:n_init]
+    el = problem.channel(_JE)[:n_init]
+    z = problem.full_z(start_rows(problem))  # what initial_state reads, in the spec's layout
     ok = np.isfinite(az) & np.isfinite(el)
     if ok.sum() < 2:
         raise EstimationError("too few tether angle samples in the start-up window")
@@ -217,7 +232,7 @@ def initialise(problem: FilterProblem, timeline: Timeline, seg: slice, *, system
     candidates = np.arange(3.0, 16.1, 1.5)
     scores, ends = [], []
     for speed in candidates:
-        x0 = initial_state(head.z, head.u, wind=speed * direction, system=system, dt=dt,
+        x0 = initial_state(head.full_z(), head.u, wind=speed * direction, system=system, dt=dt,
                            layout=layout, p=problem.p)
         res = run_filter(x0=x0, S0=S0, gate_probability=None, **kwargs)
         tail = slice(n_search // 3, None)
@@ -295,7 +310,7 @@ def _check_direction(direction: np.ndarray, speed: float, head: FilterProblem,
     """
     scores = []
     for d in (direction, -direction):
-        x0 = initial_state(head.z, head.u, wind=speed * d, system=system, dt=dt,
+        x0 = initial_state(head.full_z(), head.u, wind=speed * d, system=system, dt=dt,
                            layout=layout, p=p)
         scores.append(_run_score(x0, head, kwargs, S0))
     info["direction_hypotheses"] = {"downwind": scores[0], "reversed": scores[1]}

@@ -248,6 +248,113 @@ def test_low_memory_storage_matches(pointmass_flight):
     assert np.nanmax(np.abs(a["wind_speed"] - b["wind_speed"])) < 0.02
 
 
+def test_a_long_logs_states_can_wait_in_a_scratch_file(pointmass_flight, tmp_path):
+    # above low_memory_steps, scratch_folder keeps the result's states in a file of that
+    # folder (unlinked at once) instead of in memory: the same table to the bit
+    from kitewind.estimation._memory import _mapping
+
+    log = pointmass_flight.log.between(pointmass_flight.log.start,
+                                       pointmass_flight.log.start + pd.Timedelta("3min"))
+    held = _quiet_estimate(log, smooth=True, low_memory_steps=0, keep_filter=True)
+    filed = _quiet_estimate(log, smooth=True, low_memory_steps=0, keep_filter=True,
+                            scratch_folder=tmp_path)
+    assert _mapping(filed.mean) is not None and _mapping(filed.filter_std) is not None
+    assert _mapping(held.mean) is None
+    assert list(tmp_path.iterdir()) == []
+    pd.testing.assert_frame_equal(held.to_frame(), filed.to_frame(), check_exact=True)
+    pd.testing.assert_frame_equal(held.to_frame(which="filter"),
+                                  filed.to_frame(which="filter"), check_exact=True)
+    np.testing.assert_array_equal(held.converged, filed.converged)
+    np.testing.assert_array_equal(held.filter_converged, filed.filter_converged)
+    filed.write(tmp_path / "filed.parquet", rows_per_block=1000)  # row groups, released
+    held.write(tmp_path / "held.parquet", rows_per_block=1000)
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "filed.parquet"),
+                                  pd.read_parquet(tmp_path / "held.parquet"), check_exact=True)
+    # a short log (float64 storage) keeps its states in memory whatever the option says
+    short = _quiet_estimate(log, smooth=False, scratch_folder=tmp_path)
+    assert _mapping(short.mean) is None
+    with pytest.raises(ConfigurationError, match="scratch_folder"):
+        _quiet_estimate(log, smooth=False, low_memory_steps=0,
+                        scratch_folder=tmp_path / "nowhere")
+
+
+@pytest.mark.parametrize("setup", ["ground", "gps"])
+def test_the_clock_gets_only_the_streams_the_run_reads(pointmass_flight, monkeypatch, setup):
+    # estimate() builds the timeline with the streams it declares it reads (a long log's
+    # memory); with the whole timeline it must give the same result to the bit: a stream
+    # read but not declared would look missing and change the run
+    import kitewind.estimation.estimator as est
+    from kitewind.data_formats import timeline as tl
+
+    log = pointmass_flight.log.between(pointmass_flight.log.start,
+                                       pointmass_flight.log.start + pd.Timedelta("3min"))
+    asked = []
+
+    def whole(lean_log, *, rate=None, start=None, end=None, variables=None):
+        # the run hands over a log of the streams it reads: build from the whole one
+        asked.append((set(variables), set(lean_log.streams)))
+        assert (start, end) == (log.start, log.end)
+        return tl.build_timeline(log, rate=rate)
+
+    lean = _quiet_estimate(log, setup=setup, smooth=False)
+    monkeypatch.setattr(est, "build_timeline", whole)
+    full = _quiet_estimate(log, setup=setup, smooth=False)
+    variables, streams = asked[0]
+    assert "flight_phase" not in variables and "flight_phase" not in streams
+    if setup == "ground":
+        assert not variables & {"airspeed", "gps_velocity_x", "acceleration_x"}
+        assert not streams & {"airspeed", "kite_acceleration"}
+    pd.testing.assert_frame_equal(lean.to_frame(), full.to_frame(), check_exact=True)
+    assert lean.summary["measurements_used"] == full.summary["measurements_used"]
+
+
+def test_a_handed_over_logs_unread_streams_are_let_go_of_before_the_clock(pointmass_flight,
+                                                                           monkeypatch):
+    import gc
+    import weakref
+
+    import kitewind.estimation.estimator as est
+
+    log = pointmass_flight.log.between(pointmass_flight.log.start,
+                                       pointmass_flight.log.start + pd.Timedelta("2min"))
+    unread = weakref.ref(log.streams["kite_acceleration"])
+    read = weakref.ref(log.streams["tether"])
+    seen = []
+    real = est.build_timeline
+
+    def check(*args, **kwargs):
+        gc.collect()
+        seen.append((unread() is None, read() is not None))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(est, "build_timeline", check)
+    logs = [log]
+    del log
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        estimate(logs.pop(), rate=RATE, setup="ground", smooth=False)  # nothing else holds it
+    assert seen == [(True, True)]
+
+
+def test_log_variables_say_what_the_timeline_would_hold(pointmass_flight):
+    from kitewind.data_formats.timeline import build_timeline, log_variables
+
+    log = pointmass_flight.log
+    streams = dict(log.streams)
+    # a variable in two streams, an empty column and a label
+    streams["truth2"] = pd.DataFrame({"tether_force": 1.0, "blank": np.nan,
+                                      "note": "x"}, index=log.streams["tether"].index[:50])
+    log = FlightLog(streams=streams, site=log.site, system=log.system)
+    got = log_variables(log)
+    timeline = build_timeline(log)
+    assert set(got) == set(timeline.values) | set(timeline.labels)
+    assert got == {k: (k in timeline.values and timeline.available(k)) for k in got}
+    assert got["truth2.tether_force"] and not got["blank"] and not got["note"]
+    # asked for by its stream's key alone, the second stream's variable keeps that key
+    only = build_timeline(log, variables=["truth2.tether_force"])
+    assert set(only.values) == {"truth2.tether_force"}
+
+
 def test_coarse_speed_search_without_anemometer(pointmass_flight):
     log = pointmass_flight.log
     no_anemometer = FlightLog(streams={k: v for k, v in log.streams.items()

@@ -40,3 +40,58 @@ def test_elsewhere_it_does_nothing(monkeypatch):
 
     monkeypatch.setattr(memory, "_malloc_trim", lambda: None)
     assert memory.release_freed_memory() is False
+
+
+def test_arrows_pool_is_asked_to_give_back_what_it_keeps(monkeypatch):
+    # pandas keeps string columns in Arrow, whose pool keeps what it freed (160 MiB on a
+    # 10-hour day's log); the pool is asked only when pyarrow is already loaded
+    import types
+
+    calls = []
+    pool = types.SimpleNamespace(release_unused=lambda: calls.append("released"))
+    fake = types.SimpleNamespace(default_memory_pool=lambda: pool)
+    monkeypatch.setitem(sys.modules, "pyarrow", fake)
+    release_freed_memory()
+    assert calls == ["released"]
+    monkeypatch.delitem(sys.modules, "pyarrow")
+    release_freed_memory()  # not loaded: not imported for this
+    assert calls == ["released"] and "pyarrow" not in sys.modules
+
+
+def test_the_real_arrow_pool_has_the_call_and_works_after_it():
+    # the fake above stands in for this pyarrow: its pool must really offer the call
+    # (else the release would silently do nothing)
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.compute as pc
+
+    assert callable(getattr(pa.default_memory_pool(), "release_unused", None))
+    big = pc.add(pa.array(np.ones(1_000_000)), 1.0)  # a buffer from the pool
+    del big
+    release_freed_memory()
+    again = pc.add(pa.array(np.ones(10)), 1.0)
+    assert again[0].as_py() == 2.0
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc/self/statm")
+def test_a_scratch_array_lives_in_its_file_and_leaves_memory(tmp_path):
+    from kitewind.estimation._memory import paged_rows, release_mapped, scratch_array
+
+    base = _rss()
+    a = scratch_array((2_000_000, 16), np.float32, tmp_path)  # 122 MiB
+    assert list(tmp_path.iterdir()) == []  # unlinked as it is made
+    assert _rss() - base < 30 * 2**20  # filled block by block, each block let go of
+    assert np.isnan(a[::997]).all() and np.isnan(a[-1]).all()
+    a[:] = 2.0
+    written = _rss() - base
+    release_mapped(a[5:10])  # a view's release reaches the whole file
+    assert written > 100 * 2**20 and _rss() - base < 30 * 2**20, written
+    assert float(a[123_456, 7]) == 2.0  # back from the file
+    # a block reader copies each block out and lets the pages go
+    (rows,) = paged_rows(a)
+    assert len(rows) == 2_000_000 and rows.shape == a.shape
+    total = sum(float(rows[k:k + 65536, 3].sum(dtype=np.float64))
+                for k in range(0, len(rows), 65536))
+    assert total == 4_000_000.0 and _rss() - base < 30 * 2**20
+    plain = np.ones(3)
+    assert paged_rows(plain)[0] is plain
+    release_mapped(plain, None)  # nothing to do

@@ -110,3 +110,96 @@ def test_the_problem_reads_only_the_streams_it_declares(pointmass_flight):
         a, b = build_problem(timeline, seg, **args), build_problem(pruned, seg, **args)
         np.testing.assert_array_equal(a.u, b.u)
         np.testing.assert_array_equal(a.z, b.z)
+
+
+def test_a_long_logs_inputs_are_float32_and_the_filter_widens_each_row(pointmass_flight):
+    # a long log stores u in float32 (half the memory of 11 float64 columns); each column
+    # is the float64 one rounded once, and the filter widens every row to float64 before
+    # the model sees it, so it gives the bits it gives on those rounded values in float64
+    from kitewind.data_formats.timeline import build_timeline
+    from kitewind.estimation.problem import build_problem
+    from kitewind.estimation.setups import resolve_setup
+    from kitewind.estimation.srukf import run_filter
+    from kitewind.estimation.tuning import default_tuning
+    from kitewind.model.spec import Layout
+
+    log = pointmass_flight.log
+    timeline = build_timeline(log, rate=20.0)
+    available = {name for name in timeline.values if timeline.available(name)}
+    used = resolve_setup("ground", available).used
+    seg = slice(200, 1400)
+    args = dict(used=used, mode="reel-speed", system=log.system,
+                tuning=default_tuning(log.system), layout=Layout())
+    wide = build_problem(timeline, seg, **args)
+    narrow = build_problem(timeline, seg, **args, dtype=np.float32)
+    assert narrow.u.dtype == np.float32 and narrow.z.dtype == np.float32
+    assert wide.u.dtype == np.float64
+    np.testing.assert_array_equal(narrow.u, wide.u.astype(np.float32))
+    assert narrow.head(50).u.dtype == np.float64  # the start-up's window
+
+    from kitewind.estimation.startup import initial_state
+
+    kw = narrow.filter_kwargs(alpha=1e-3, beta=2.0, kappa=0.0)
+    x0 = initial_state(wide.full_z(), wide.u, wind=np.array([8.0, 0.0]), system=log.system,
+                       dt=wide.dt, layout=Layout())
+    S0 = np.diag(Layout().initial_std())
+    a = run_filter(x0=x0, S0=S0, **kw, gate_probability=None)
+    b = run_filter(x0=x0, S0=S0, **{**kw, "u": narrow.u.astype(np.float64)},
+                   gate_probability=None)
+    assert np.isfinite(a.x).all()
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.std, b.std)
+
+
+def test_the_problem_stores_the_measured_channels_only(pointmass_flight):
+    # a ground setup measures a few of the spec's channels: z holds those, and the spec's
+    # layout is given back exactly where it is read (start-up, GPS velocity offset)
+    from kitewind.data_formats.timeline import build_timeline
+    from kitewind.estimation.problem import build_problem
+    from kitewind.estimation.setups import resolve_setup
+    from kitewind.estimation.startup import initial_state, start_rows
+    from kitewind.estimation.tuning import default_tuning
+    from kitewind.model.spec import Layout
+
+    log = pointmass_flight.log
+    timeline = build_timeline(log, rate=20.0)
+    available = {name for name in timeline.values if timeline.available(name)}
+    seg = slice(100, 2100)
+    for setup in ("ground", "gps"):
+        used = resolve_setup(setup, available).used
+        pr = build_problem(timeline, seg, used=used, mode="reel-speed", system=log.system,
+                           tuning=default_tuning(log.system), layout=Layout())
+        measured = [j for j, ch in enumerate(spec.CHANNELS) if ch.name in pr.used]
+        assert pr.z_columns.tolist() == measured and pr.z.shape == (2000, len(measured))
+        full = build_measurements(timeline, seg, pr.used)
+        np.testing.assert_array_equal(pr.full_z(), full)
+        np.testing.assert_array_equal(pr.full_z(7), full[:7])
+        absent = next(j for j in range(spec.NZ) if j not in measured)
+        assert np.isnan(pr.channel(absent)).all()
+        np.testing.assert_array_equal(pr.channel(spec.Z_ELEVATION), full[:, spec.Z_ELEVATION])
+        np.testing.assert_array_equal(pr.channel(spec.Z_GPS_VELOCITY),
+                                      full[:, spec.Z_GPS_VELOCITY])
+        with pytest.raises(KeyError, match=spec.CHANNEL_NAMES[absent]):
+            pr.positions(absent)
+        if setup == "gps":
+            cols = pr.positions(spec.Z_GPS_VELOCITY)
+            np.testing.assert_array_equal(pr.z[:, cols], full[:, spec.Z_GPS_VELOCITY])
+        # the start-up's rows give the state the whole matrix gives
+        args = dict(wind=np.array([8.0, 0.0]), system=log.system, dt=pr.dt, layout=Layout(),
+                    p=pr.p)
+        rows = start_rows(pr)
+        assert rows < pr.n_steps
+        np.testing.assert_array_equal(initial_state(pr.full_z(rows), pr.u, **args),
+                                      initial_state(full, pr.u, **args))
+        # angles that start sparse (one sample in 30): the first 5 reach past the window
+        import dataclasses
+
+        z = pr.z.copy()
+        for j in (spec.Z_ELEVATION, spec.Z_AZIMUTH):
+            col = z[:, pr.positions(j)[0]]
+            col[:300][np.arange(300) % 30 != 0] = np.nan
+        sparse = dataclasses.replace(pr, z=z)
+        rows = start_rows(sparse)
+        assert rows > 4 * 30
+        np.testing.assert_array_equal(initial_state(sparse.full_z(rows), pr.u, **args),
+                                      initial_state(sparse.full_z(), pr.u, **args))

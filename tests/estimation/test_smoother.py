@@ -216,7 +216,7 @@ def test_cached_factors_give_the_same_bits(steps_cached, K, monkeypatch):
     real = smoother.call_filter_chunk
 
     def counting(*args):
-        filtered.append(args[24] - args[23])  # k1 - k0 (after 4 models, x, S, 17 head items)
+        filtered.append(args[25] - args[24])  # k1 - k0 (after 4 models, x, S, 18 head items)
         return real(*args)
 
     monkeypatch.setattr(smoother, "call_filter_chunk", counting)

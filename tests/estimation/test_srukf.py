@@ -437,3 +437,28 @@ def test_noise_scale_from_multiplies_the_sensor_noise(factor):
                              **{**kw, "Rs": rs, "p": np.array([bad])},
                              noise_scale_from=[-1, 3, -1, -1], gate_probability=None)
         np.testing.assert_array_equal(ignored.x, plain.x)
+
+
+def test_z_of_the_measured_channels_only_gives_the_same_bits():
+    # a log that measures 2 of the model's 3 channels may store only those 2 (z_columns):
+    # the filter and smoother must give what they give on the full z with the third NaN
+    from kitewind.estimation.smoother import run_smoother
+
+    pr = pend_problem(N=300)
+    kw = srukf_kwargs(pr)
+    full = kw["z"].copy()
+    full[:, 1] = np.nan  # channel 1 never measured
+    compact = np.ascontiguousarray(full[:, [2, 0]])  # any order of the measured ones
+    a = run_filter(pend_fx, pend_hx, **{**kw, "z": full})
+    b = run_filter(pend_fx, pend_hx, **{**kw, "z": compact}, z_columns=[2, 0])
+    for name in ("x", "std", "nis", "dof", "rejected", "accepted"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert b.rejected.shape == (3,)
+    sa = run_smoother(pend_fx, pend_hx, **{**kw, "z": full}, checkpoint_every=50, chunk=64)
+    sb = run_smoother(pend_fx, pend_hx, **{**kw, "z": compact}, z_columns=[2, 0],
+                      checkpoint_every=50, chunk=64)
+    np.testing.assert_array_equal(sa.x, sb.x)
+    np.testing.assert_array_equal(sa.std, sb.std)
+    for bad in ([0], [0, 0], [0, 3], [-1, 2]):
+        with pytest.raises(ConfigurationError, match="z_columns"):
+            run_filter(pend_fx, pend_hx, **{**kw, "z": compact}, z_columns=bad)
