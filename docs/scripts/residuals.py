@@ -42,7 +42,8 @@ def channel_residuals(problem, mean: np.ndarray, converged: np.ndarray,
     for k in range(0, len(mean), every):
         if converged[k] and np.all(np.isfinite(mean[k])):
             model[k] = kite_model.hx(np.ascontiguousarray(mean[k], dtype=np.float64),
-                                     problem.u[k], problem.p)
+                                     np.asarray(problem.u[k], dtype=np.float64),  # float32 if long
+                                     problem.p)
     out = {}
     for j, name in enumerate(spec.CHANNEL_NAMES):
         if name not in problem.used:

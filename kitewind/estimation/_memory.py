@@ -19,6 +19,7 @@ import ctypes
 import ctypes.util
 import functools
 import mmap
+import os
 import sys
 import tempfile
 from pathlib import Path
@@ -61,16 +62,27 @@ def release_freed_memory() -> bool:
 def scratch_array(shape: tuple[int, ...], dtype: Any, folder: str | Path) -> np.ndarray:
     """A NaN-filled array kept in a file of ``folder`` instead of in memory.
 
-    The file is unlinked at once (nothing is left behind, even if the process dies); it is
-    mapped shared, so what is written goes to the file and its pages can leave this
+    The file is a :func:`tempfile.TemporaryFile`: on POSIX systems unlinked at once, so
+    nothing is left behind even if the process dies (on Windows it is deleted when closed).
+    It is mapped shared, so what is written goes to the file and its pages can leave this
     process's memory (:func:`release_mapped`) and come back from the file when read. The
-    array lives as long as any view of it.
+    array lives as long as any view of it. Its disk space is reserved first where the
+    system can (``posix_fallocate``), so a full disk is an ``OSError`` here, not a crash
+    when a page is first written. On a memory-backed folder (tmpfs) nothing is saved.
+
+    Raises
+    ------
+    OSError
+        If the folder cannot hold the file.
     """
     dtype = np.dtype(dtype)
-    size = int(np.prod(shape)) * dtype.itemsize
+    size = max(int(np.prod(shape)) * dtype.itemsize, 1)
     with tempfile.TemporaryFile(dir=folder, prefix="kitewind-states-") as f:
-        f.truncate(max(size, 1))
-        mapping = mmap.mmap(f.fileno(), max(size, 1))  # keeps its own descriptor
+        if hasattr(os, "posix_fallocate"):
+            os.posix_fallocate(f.fileno(), 0, size)
+        else:
+            f.truncate(size)
+        mapping = mmap.mmap(f.fileno(), size)  # keeps its own descriptor
     arr = np.frombuffer(mapping, dtype=dtype, count=int(np.prod(shape))).reshape(shape)
     flat = arr.reshape(-1)
     block = max(1, (64 << 20) // dtype.itemsize)
@@ -95,7 +107,10 @@ def release_mapped(*arrays: Any) -> None:
     for arr in arrays:
         mapping = _mapping(arr) if arr is not None else None
         if mapping is not None and hasattr(mmap, "MADV_DONTNEED"):
-            mapping.madvise(mmap.MADV_DONTNEED)
+            try:
+                mapping.madvise(mmap.MADV_DONTNEED)
+            except OSError:  # only memory, never the data: go on without it
+                pass
 
 
 class _PagedRows:

@@ -93,9 +93,10 @@ class EstimatorOptions:
     scratch_folder : str or Path, optional
         A folder where a long log's result states (above ``low_memory_steps``) are kept in a
         file instead of in memory: 0.44 GB less resident on a 10-hour, 100 Hz day. The file
-        is unlinked as it is made (nothing is left behind) and goes with the result; the
-        folder needs room for it (the Parquet table is larger). ``kitewind estimate`` uses
-        the output's folder. Default: in memory.
+        is unlinked as it is made (on POSIX systems; nothing is left behind) and goes with
+        the result; the folder needs room for it (the Parquet table is larger) and should
+        be on a disk (on tmpfs nothing is saved). ``kitewind estimate`` uses the output's
+        folder. Default: in memory.
     tuning : Tuning, dict, str or Path, optional
         Process and sensor noise (:mod:`kitewind.estimation.tuning`): a :class:`Tuning`, a
         mapping of its keys over the system's default tuning, or a YAML/JSON file. Default:
@@ -294,6 +295,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
         opts = replace(options, **fields) if options is not None else EstimatorOptions(**fields)
     except TypeError as exc:
         raise ConfigurationError(str(exc)) from None
+    if opts.scratch_folder is not None and not Path(opts.scratch_folder).is_dir():
+        raise ConfigurationError(f"scratch_folder {opts.scratch_folder}: no such folder")
     system = system or log.system
     site, source, log_format = log.site, log.source, log.format
     tuning = _resolve_tuning(opts.tuning, system)
@@ -385,7 +388,9 @@ def estimate(log: FlightLog, *, system: System | None = None,
         if vbias is None:
             vbias = _gps_velocity_bias(problem)
         if opts.gps_velocity_bias and vbias is not None:
-            problem.z[:, problem.positions(spec.Z_GPS_VELOCITY)] -= vbias.applied
+            # the velocity's axes that are measured (a log may lack one)
+            cols, axes = problem.positions(spec.Z_GPS_VELOCITY)
+            problem.z[:, cols] -= np.asarray(vbias.applied)[axes]
         if turn is not None:
             problem.u[:, kite_model.U_SAG_ELEVATION] = turn[:, 0]
             problem.u[:, kite_model.U_SAG_AZIMUTH] = turn[:, 1]
@@ -690,8 +695,6 @@ def _state_store(opts: EstimatorOptions, dtype: Any) -> Callable[[tuple[int, int
     folder = opts.scratch_folder
     if folder is None or np.dtype(dtype) != np.float32:
         return lambda shape: np.full(shape, np.nan, dtype=dtype)
-    if not Path(folder).is_dir():
-        raise ConfigurationError(f"scratch_folder {folder}: no such folder")
     return lambda shape: scratch_array(shape, dtype, folder)
 
 

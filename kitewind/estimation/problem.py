@@ -121,20 +121,15 @@ class FilterProblem:
                 return self.z[:, cols[0]:cols[-1] + 1]
         return np.column_stack([self.channel(int(j)) for j in wanted])
 
-    def positions(self, index: int | slice) -> np.ndarray:
-        """The columns of ``z`` that hold spec channel(s) ``index``.
-
-        Raises
-        ------
-        KeyError
-            If one of them is not measured (not stored).
+    def positions(self, index: int | slice) -> tuple[np.ndarray, np.ndarray]:
+        """Where spec channel(s) ``index`` are stored: the columns of ``z``, and which of
+        the channels asked for each one is (``0 .. k - 1``); unmeasured ones are left out.
         """
         where = {int(j): i for i, j in enumerate(self.z_columns)}
         wanted = np.atleast_1d(np.arange(spec.NZ)[index])
-        missing = [spec.CHANNEL_NAMES[int(j)] for j in wanted if int(j) not in where]
-        if missing:
-            raise KeyError(f"channels {missing} are not measured in this problem")
-        return np.array([where[int(j)] for j in wanted], dtype=np.int64)
+        which = [a for a, j in enumerate(wanted) if int(j) in where]
+        return (np.array([where[int(wanted[a])] for a in which], dtype=np.int64),
+                np.array(which, dtype=np.int64))
 
     def full_z(self, n: int | None = None) -> np.ndarray:
         """The first ``n`` steps (all by default) of ``z`` in the spec's channel order

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import warnings
 
 import numpy as np
@@ -260,7 +261,8 @@ def test_a_long_logs_states_can_wait_in_a_scratch_file(pointmass_flight, tmp_pat
                             scratch_folder=tmp_path)
     assert _mapping(filed.mean) is not None and _mapping(filed.filter_std) is not None
     assert _mapping(held.mean) is None
-    assert list(tmp_path.iterdir()) == []
+    if os.name == "posix":
+        assert list(tmp_path.iterdir()) == []  # unlinked at once
     pd.testing.assert_frame_equal(held.to_frame(), filed.to_frame(), check_exact=True)
     pd.testing.assert_frame_equal(held.to_frame(which="filter"),
                                   filed.to_frame(which="filter"), check_exact=True)
@@ -334,6 +336,21 @@ def test_a_handed_over_logs_unread_streams_are_let_go_of_before_the_clock(pointm
         warnings.simplefilter("ignore")
         estimate(logs.pop(), rate=RATE, setup="ground", smooth=False)  # nothing else holds it
     assert seen == [(True, True)]
+
+
+def test_a_gps_velocity_without_one_axis_still_gets_its_offset_removed(pointmass_flight):
+    # the problem stores the measured channels only: the offset is subtracted from the
+    # axes the log has (a log without the vertical velocity once raised a KeyError)
+    log = pointmass_flight.log.between(pointmass_flight.log.start,
+                                       pointmass_flight.log.start + pd.Timedelta("3min"))
+    streams = dict(log.streams)
+    streams["gps"] = streams["gps"].drop(columns=["gps_velocity_z"])
+    partial = FlightLog(streams=streams, site=log.site, system=log.system)
+    res = _quiet_estimate(partial, setup="gps", smooth=False)
+    used = res.summary["measurements_used"]
+    assert "gps_velocity_x" in used and "gps_velocity_z" not in used
+    assert res.summary["gps_velocity_bias"] is not None
+    assert np.isfinite(res.to_frame()["wind_speed"].iloc[-100:]).all()
 
 
 def test_log_variables_say_what_the_timeline_would_hold(pointmass_flight):

@@ -95,3 +95,20 @@ def test_a_scratch_array_lives_in_its_file_and_leaves_memory(tmp_path):
     plain = np.ones(3)
     assert paged_rows(plain)[0] is plain
     release_mapped(plain, None)  # nothing to do
+
+
+@pytest.mark.skipif(not hasattr(os, "posix_fallocate"), reason="posix_fallocate")
+def test_a_scratch_file_that_does_not_fit_is_an_error_not_a_crash(tmp_path, monkeypatch):
+    # the space is reserved before the file is mapped: on a full disk a page written through
+    # the mapping would kill the process (SIGBUS) instead
+    import errno
+
+    from kitewind.estimation import _memory
+
+    def full(fd, offset, length):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(_memory.os, "posix_fallocate", full)
+    with pytest.raises(OSError, match="No space"):
+        _memory.scratch_array((1000, 4), np.float32, tmp_path)
+    assert list(tmp_path.iterdir()) == []

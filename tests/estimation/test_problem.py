@@ -179,11 +179,14 @@ def test_the_problem_stores_the_measured_channels_only(pointmass_flight):
         np.testing.assert_array_equal(pr.channel(spec.Z_ELEVATION), full[:, spec.Z_ELEVATION])
         np.testing.assert_array_equal(pr.channel(spec.Z_GPS_VELOCITY),
                                       full[:, spec.Z_GPS_VELOCITY])
-        with pytest.raises(KeyError, match=spec.CHANNEL_NAMES[absent]):
-            pr.positions(absent)
+        cols, which = pr.positions(absent)
+        assert cols.size == which.size == 0
+        cols, which = pr.positions(spec.Z_GPS_VELOCITY)
         if setup == "gps":
-            cols = pr.positions(spec.Z_GPS_VELOCITY)
+            assert which.tolist() == [0, 1, 2]
             np.testing.assert_array_equal(pr.z[:, cols], full[:, spec.Z_GPS_VELOCITY])
+        else:
+            assert which.size == 0
         # the start-up's rows give the state the whole matrix gives
         args = dict(wind=np.array([8.0, 0.0]), system=log.system, dt=pr.dt, layout=Layout(),
                     p=pr.p)
@@ -196,7 +199,7 @@ def test_the_problem_stores_the_measured_channels_only(pointmass_flight):
 
         z = pr.z.copy()
         for j in (spec.Z_ELEVATION, spec.Z_AZIMUTH):
-            col = z[:, pr.positions(j)[0]]
+            col = z[:, pr.positions(j)[0][0]]
             col[:300][np.arange(300) % 30 != 0] = np.nan
         sparse = dataclasses.replace(pr, z=z)
         rows = start_rows(sparse)
