@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import errno
 import functools
 import mmap
 import os
@@ -59,6 +60,11 @@ def release_freed_memory() -> bool:
     return True
 
 
+#: What ``posix_fallocate`` says on a system or file system that cannot reserve space (the
+#: file is then only sized, as a sparse file).
+_NO_FALLOCATE = frozenset({errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS})
+
+
 def scratch_array(shape: tuple[int, ...], dtype: Any, folder: str | Path) -> np.ndarray:
     """A NaN-filled array kept in a file of ``folder`` instead of in memory.
 
@@ -78,9 +84,11 @@ def scratch_array(shape: tuple[int, ...], dtype: Any, folder: str | Path) -> np.
     dtype = np.dtype(dtype)
     size = max(int(np.prod(shape)) * dtype.itemsize, 1)
     with tempfile.TemporaryFile(dir=folder, prefix="kitewind-states-") as f:
-        if hasattr(os, "posix_fallocate"):
+        try:
             os.posix_fallocate(f.fileno(), 0, size)
-        else:
+        except (AttributeError, OSError) as exc:  # not POSIX, or a file system without it
+            if isinstance(exc, OSError) and exc.errno not in _NO_FALLOCATE:
+                raise
             f.truncate(size)
         mapping = mmap.mmap(f.fileno(), size)  # keeps its own descriptor
     arr = np.frombuffer(mapping, dtype=dtype, count=int(np.prod(shape))).reshape(shape)

@@ -112,3 +112,18 @@ def test_a_scratch_file_that_does_not_fit_is_an_error_not_a_crash(tmp_path, monk
     with pytest.raises(OSError, match="No space"):
         _memory.scratch_array((1000, 4), np.float32, tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_file_system_that_cannot_reserve_space_gets_a_sized_file(tmp_path, monkeypatch):
+    import errno
+
+    from kitewind.estimation import _memory
+
+    def unsupported(fd, offset, length):
+        raise OSError(errno.EOPNOTSUPP, "Operation not supported")
+
+    monkeypatch.setattr(_memory.os, "posix_fallocate", unsupported, raising=False)
+    a = _memory.scratch_array((1000, 4), np.float32, tmp_path)
+    assert a.shape == (1000, 4) and np.isnan(a).all()
+    a[:] = 3.0
+    assert float(a.sum()) == 12000.0
