@@ -302,7 +302,6 @@ def estimate(log: FlightLog, *, system: System | None = None,
     tuning = _resolve_tuning(opts.tuning, system)
     started = _time.perf_counter()
     angle_model = _angle_model(opts.angle_model, log)
-    release_freed_memory()  # what reading the log left in the heaps
     variables = log_variables(log)
     available = {name for name, has in variables.items() if has}
     selection = resolve_setup(opts.setup, available)
@@ -314,7 +313,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     rate, start, end = clock_rate(log, opts.rate), log.start, log.end
     log = replace(log, streams={k: f for k, f in log.streams.items()
                                 if any(c in wanted for c in f.columns)})
-    release_freed_memory()
+    release_freed_memory()  # those, and what reading the log left in the heaps
     timeline = build_timeline(log, rate=rate, start=start, end=end,
                               variables=sorted(wanted & set(variables)))
     # nothing reads the log from here on: let go of it, so that a caller that passed it

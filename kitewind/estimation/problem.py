@@ -106,30 +106,29 @@ class FilterProblem:
         return self.z.shape[0]
 
     def channel(self, index: int | slice) -> np.ndarray:
-        """Spec channel(s) ``index`` over all steps: a view of ``z``'s column where it is
-        stored, NaN where the channel is not measured."""
-        wanted = np.arange(spec.NZ)[index]
-        where = {int(j): i for i, j in enumerate(self.z_columns)}
-        if np.ndim(wanted) == 0:
-            j = int(wanted)
-            if j in where:
-                return self.z[:, where[j]]
+        """Spec channel(s) ``index`` over all steps: a view of ``z``'s column(s) where they
+        are stored side by side, else a copy with NaN where a channel is not measured."""
+        cols, which = self.positions(index)
+        if np.ndim(np.arange(spec.NZ)[index]) == 0:
+            if cols.size:
+                return self.z[:, cols[0]]
             return np.full(self.n_steps, np.nan, dtype=self.z.dtype)
-        if all(int(j) in where for j in wanted):
-            cols = [where[int(j)] for j in wanted]
-            if cols == list(range(cols[0], cols[0] + len(cols))):
-                return self.z[:, cols[0]:cols[-1] + 1]
-        return np.column_stack([self.channel(int(j)) for j in wanted])
+        k = np.arange(spec.NZ)[index].size
+        if which.size == k and k and np.array_equal(cols, np.arange(cols[0], cols[0] + k)):
+            return self.z[:, cols[0]:cols[0] + k]
+        out = np.full((self.n_steps, k), np.nan, dtype=self.z.dtype)
+        out[:, which] = self.z[:, cols]
+        return out
 
     def positions(self, index: int | slice) -> tuple[np.ndarray, np.ndarray]:
         """Where spec channel(s) ``index`` are stored: the columns of ``z``, and which of
         the channels asked for each one is (``0 .. k - 1``); unmeasured ones are left out.
         """
-        where = {int(j): i for i, j in enumerate(self.z_columns)}
         wanted = np.atleast_1d(np.arange(spec.NZ)[index])
-        which = [a for a, j in enumerate(wanted) if int(j) in where]
-        return (np.array([where[int(wanted[a])] for a in which], dtype=np.int64),
-                np.array(which, dtype=np.int64))
+        which = np.flatnonzero(np.isin(wanted, self.z_columns))
+        where = {int(j): i for i, j in enumerate(self.z_columns)}
+        return (np.array([where[int(j)] for j in wanted[which]], dtype=np.int64),
+                which.astype(np.int64))
 
     def full_z(self, n: int | None = None) -> np.ndarray:
         """The first ``n`` steps (all by default) of ``z`` in the spec's channel order
@@ -267,16 +266,13 @@ def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...], *,
                        dtype: Any = np.float64) -> np.ndarray:
     """Measurement matrix (N, NZ) in the spec's channel order; NaN where not available.
 
-    ``dtype`` float32 halves its memory (a long log's; the filter reads it as it is).
+    ``dtype`` float32 halves its memory (a long log's; the filter reads it as it is). The
+    filter problem stores only the used columns (:func:`build_measurement_columns`).
     """
-    n = seg.stop - seg.start
-    z = np.full((n, spec.NZ), np.nan, dtype=dtype)
-    for j, ch in enumerate(spec.CHANNELS):
-        if ch.name not in used:
-            continue
-        src = timeline.values[SOURCE_VARIABLE[ch.name]][seg]
-        z[:, j] = src**2 if ch.transform == "square" else src
-    return z
+    z, columns = build_measurement_columns(timeline, seg, used, dtype=dtype)
+    full = np.full((z.shape[0], spec.NZ), np.nan, dtype=dtype)
+    full[:, columns] = z
+    return full
 
 
 def build_measurement_columns(timeline: Timeline, seg: slice, used: tuple[str, ...], *,

@@ -112,26 +112,34 @@ def test_the_problem_reads_only_the_streams_it_declares(pointmass_flight):
         np.testing.assert_array_equal(a.z, b.z)
 
 
+def _kite_problem(flight, setup: str, seg: slice, **kwargs):
+    """The simulated flight's timeline at 20 Hz and the filter problem of ``setup``."""
+    from kitewind.data_formats.timeline import build_timeline
+    from kitewind.estimation.problem import build_problem
+    from kitewind.estimation.setups import resolve_setup
+    from kitewind.estimation.tuning import default_tuning
+    from kitewind.model.spec import Layout
+
+    log = flight.log
+    timeline = build_timeline(log, rate=20.0)
+    available = {name for name in timeline.values if timeline.available(name)}
+    used = resolve_setup(setup, available).used
+    return timeline, build_problem(timeline, seg, used=used, mode="reel-speed",
+                                   system=log.system, tuning=default_tuning(log.system),
+                                   layout=Layout(), **kwargs)
+
+
 def test_a_long_logs_inputs_are_float32_and_the_filter_widens_each_row(pointmass_flight):
     # a long log stores u in float32 (half the memory of 11 float64 columns); each column
     # is the float64 one rounded once, and the filter widens every row to float64 before
     # the model sees it, so it gives the bits it gives on those rounded values in float64
-    from kitewind.data_formats.timeline import build_timeline
-    from kitewind.estimation.problem import build_problem
-    from kitewind.estimation.setups import resolve_setup
     from kitewind.estimation.srukf import run_filter
-    from kitewind.estimation.tuning import default_tuning
     from kitewind.model.spec import Layout
 
     log = pointmass_flight.log
-    timeline = build_timeline(log, rate=20.0)
-    available = {name for name in timeline.values if timeline.available(name)}
-    used = resolve_setup("ground", available).used
     seg = slice(200, 1400)
-    args = dict(used=used, mode="reel-speed", system=log.system,
-                tuning=default_tuning(log.system), layout=Layout())
-    wide = build_problem(timeline, seg, **args)
-    narrow = build_problem(timeline, seg, **args, dtype=np.float32)
+    _, wide = _kite_problem(pointmass_flight, "ground", seg)
+    _, narrow = _kite_problem(pointmass_flight, "ground", seg, dtype=np.float32)
     assert narrow.u.dtype == np.float32 and narrow.z.dtype == np.float32
     assert wide.u.dtype == np.float64
     np.testing.assert_array_equal(narrow.u, wide.u.astype(np.float32))
@@ -154,21 +162,13 @@ def test_a_long_logs_inputs_are_float32_and_the_filter_widens_each_row(pointmass
 def test_the_problem_stores_the_measured_channels_only(pointmass_flight):
     # a ground setup measures a few of the spec's channels: z holds those, and the spec's
     # layout is given back exactly where it is read (start-up, GPS velocity offset)
-    from kitewind.data_formats.timeline import build_timeline
-    from kitewind.estimation.problem import build_problem
-    from kitewind.estimation.setups import resolve_setup
     from kitewind.estimation.startup import initial_state, start_rows
-    from kitewind.estimation.tuning import default_tuning
     from kitewind.model.spec import Layout
 
     log = pointmass_flight.log
-    timeline = build_timeline(log, rate=20.0)
-    available = {name for name in timeline.values if timeline.available(name)}
     seg = slice(100, 2100)
     for setup in ("ground", "gps"):
-        used = resolve_setup(setup, available).used
-        pr = build_problem(timeline, seg, used=used, mode="reel-speed", system=log.system,
-                           tuning=default_tuning(log.system), layout=Layout())
+        timeline, pr = _kite_problem(pointmass_flight, setup, seg)
         measured = [j for j, ch in enumerate(spec.CHANNELS) if ch.name in pr.used]
         assert pr.z_columns.tolist() == measured and pr.z.shape == (2000, len(measured))
         full = build_measurements(timeline, seg, pr.used)
