@@ -11,11 +11,14 @@ Usage::
     python docs/scripts/accuracy.py [--fidelity point rigid] [--system ek30 kitepower-v3]
         [--speeds 6 8 11] [--duration 1800] [--setups ground airborne gps] [--no-step]
         [--pitot-scale 1.0] [--shear-exponent A] [--veer DEG_PER_100M]
-        [--options '{"wind_profile": "power"}'] [--workers 2] [--json out.json]
+        [--options '{"wind_profile": "power"}'] [--without kite_acceleration]
+        [--workers 2] [--json out.json]
 
 ``--system ek30`` is the default three-line kite; ``kitepower-v3`` with ``--fidelity rigid``
 flies the Kitepower topology (suspended KCU, 10 Hz Kitepower-like logs); with ``point`` it is
-the point-mass model with that system's hardware.
+the point-mass model with that system's hardware. ``--without STREAM ...`` removes log
+streams before estimating: ``--without kite_acceleration`` is a log without an IMU, as the
+2025 Kitepower layout is.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import math
 import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -36,7 +40,7 @@ from kitewind.simulation.api import simulate
 
 def run_case(fidelity: str, system: str, scenario: str, speed: float | None, duration: float,
              setups: list[str], seed: int, pitot_scale: float, shear_exponent: float | None,
-             veer: float | None, options: dict) -> list[dict]:
+             veer: float | None, options: dict, without: tuple[str, ...] = ()) -> list[dict]:
     warnings.simplefilter("ignore")
     t0 = time.perf_counter()
     sim = simulate(scenario, fidelity=fidelity, duration=duration, seed=seed, wind_speed=speed,
@@ -44,17 +48,20 @@ def run_case(fidelity: str, system: str, scenario: str, speed: float | None, dur
                    shear_exponent=shear_exponent,
                    veer=None if veer is None else math.radians(veer) / 100.0)
     t_sim = time.perf_counter() - t0
+    log = replace(sim.log, streams={k: f for k, f in sim.log.streams.items()
+                                    if k not in without})
     changes = None
     if scenario == "step":
         changes = [sim.truth.index[0] + pd.Timedelta(seconds=300)]
     rows = []
     for setup in setups:
         t0 = time.perf_counter()
-        res = estimate(sim.log, setup=setup, smooth=True, **options)
+        res = estimate(log, setup=setup, smooth=True, **options)
         t_est = time.perf_counter() - t0
         row = {"fidelity": fidelity, "system": system, "scenario": scenario,
                "wind_speed": speed, "setup": setup, "pitot_scale": pitot_scale,
                "shear_exponent": shear_exponent, "veer": veer, "options": options,
+               "without": list(without),
                "sim_s": round(t_sim, 1), "estimate_s": round(t_est, 1),
                "nis_per_dof": res.summary["mean_nis_per_dof"],
                "converged_share": res.summary["converged_share"]}
@@ -105,6 +112,8 @@ def main() -> None:
     parser.add_argument("--shear-exponent", type=float, default=None)
     parser.add_argument("--veer", type=float, default=None, help="deg per 100 m")
     parser.add_argument("--options", default="{}", help="estimator options as JSON")
+    parser.add_argument("--without", nargs="+", default=[],
+                        help="log streams to remove before estimating")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
@@ -117,7 +126,7 @@ def main() -> None:
             if not args.no_step:
                 jobs.append((fid, system, "step", None, 1200.0))
     common = (args.setups, args.seed, args.pitot_scale, args.shear_exponent, args.veer,
-              options)
+              options, tuple(args.without))
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [pool.submit(run_case, *job, *common) for job in jobs]
         rows = [row for f in futures for row in f.result()]

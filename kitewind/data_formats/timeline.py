@@ -5,21 +5,94 @@ the same tick, the one nearest to the tick wins. A slow sensor is *not* held bet
 samples: ticks without a sample are NaN, and :meth:`Timeline.mask` says where a measurement
 is available. Gaps stay gaps. Text columns (``flight_phase``) go to :attr:`Timeline.labels`,
 forward-filled (labels only).
+
+A slow stream (fewer samples than :data:`SPARSE_SHARE` of the ticks: a 10 Hz GPS or a 1 Hz
+anemometer on a 100 Hz clock) is held as its samples' ticks and values and expanded, NaN
+between them, each time it is read: the same arrays, at 1.6 B per tick of a 10 Hz stream
+on a 100 Hz clock instead of 8 (a 10-hour day's six GPS and two anemometer streams: 220 MiB
+less).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 
 from ..exceptions import ConfigurationError
 from ..nomenclature import GROUND_STREAMS
-from ._streams import median_period, time_ns
+from ._streams import median_period
 from .flightlog import FlightLog
+
+#: A stream with fewer samples than this share of the clock's ticks is held as its samples.
+SPARSE_SHARE = 0.25
+
+
+class _Samples(NamedTuple):
+    """A slow stream's finite samples: their ticks (increasing) and values."""
+
+    ticks: np.ndarray
+    values: np.ndarray
+
+
+class StreamValues(Mapping):
+    """Variable name to float64 array ``(N,)`` on the clock, read-only.
+
+    A mapping like a dict of arrays; a slow stream is stored as its samples and expanded
+    (NaN between them) on each read, so keep the array while you use it rather than read
+    it again per step.
+    """
+
+    def __init__(self, n: int, items: Mapping[str, np.ndarray | _Samples] | None = None):
+        self._n = int(n)
+        self._items: dict[str, np.ndarray | _Samples] = dict(items or {})
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        item = self._items[key]
+        if not isinstance(item, _Samples):
+            return item
+        out = np.full(self._n, np.nan)
+        out[item.ticks] = item.values
+        out.flags.writeable = False
+        return out
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._items
+
+    def __repr__(self) -> str:
+        return f"StreamValues({list(self._items)})"
+
+    def any_finite(self, key: str) -> bool:
+        """Whether ``key`` has a finite sample (without expanding a slow stream)."""
+        item = self._items[key]
+        if isinstance(item, _Samples):
+            return bool(item.ticks.size)
+        return bool(np.isfinite(item).any())
+
+    def sparse(self, key: str) -> bool:
+        """Whether ``key`` is held as its samples."""
+        return isinstance(self._items[key], _Samples)
+
+    def discard(self, names: Iterable[str]) -> None:
+        """Let go of the streams ``names`` (those held): for a caller that hands the
+        timeline over, so that a long log's memory goes back as its streams are used."""
+        for name in names:
+            self._items.pop(name, None)
+
+    def select(self, names: Iterable[str]) -> StreamValues:
+        """The streams ``names`` that this holds, as they are held (no expansion)."""
+        wanted = set(names)
+        return StreamValues(self._n, {k: v for k, v in self._items.items() if k in wanted})
 
 
 @dataclass(frozen=True)
@@ -34,10 +107,12 @@ class Timeline:
         Clock rate. [Hz]
     dt : float
         Clock period ``1 / rate``. [s]
-    values : dict of str to ndarray
+    values : StreamValues (a mapping of str to ndarray)
         Variable name to float64 array of shape ``(N,)``: the sample nearest to each tick,
         NaN where no sample falls on the tick. Read-only: for a stream that is exactly on
-        the clock (one sample per tick) the array shares memory with the log's frame.
+        the clock (one sample per tick) the array shares memory with the log's frame; a
+        slow stream is expanded from its samples on each read. A plain dict given here is
+        wrapped.
     labels : dict of str to ndarray
         Text variables (``flight_phase``) to object arrays of shape ``(N,)``, forward-filled.
     streams : dict of str to str
@@ -49,12 +124,25 @@ class Timeline:
     time: pd.DatetimeIndex
     rate: float
     dt: float
-    values: dict[str, np.ndarray]
+    values: StreamValues
     labels: dict[str, np.ndarray] = field(default_factory=dict)
     streams: dict[str, str] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.values, StreamValues):
+            object.__setattr__(self, "values", StreamValues(len(self.time), self.values))
+
     def __len__(self) -> int:
         return len(self.time)
+
+    def select(self, names: Iterable[str], *, labels: bool = False) -> Timeline:
+        """This timeline with only the streams ``names`` (those it has), held as they are;
+        the labels only if ``labels``."""
+        names = set(names)
+        return Timeline(time=self.time, rate=self.rate, dt=self.dt,
+                        values=self.values.select(names),
+                        labels=dict(self.labels) if labels else {},
+                        streams={k: v for k, v in self.streams.items() if k in names})
 
     def mask(self, variable: str) -> np.ndarray:
         """Bool array ``(N,)``: whether ``variable`` has a (finite) sample at each tick.
@@ -68,7 +156,7 @@ class Timeline:
 
     def available(self, variable: str) -> bool:
         """Whether ``variable`` has at least one sample on the timeline."""
-        return variable in self.values and bool(np.isfinite(self.values[variable]).any())
+        return variable in self.values and self.values.any_finite(variable)
 
     @property
     def seconds(self) -> np.ndarray:
@@ -94,23 +182,59 @@ def _utc(value: object, name: str) -> int:
     return int(stamp.tz_convert("UTC").as_unit("ns").value)
 
 
-def _nearest(idx: np.ndarray, dist: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
-    """Place ``values`` on ticks ``idx`` (non-decreasing), the nearest sample per tick winning."""
-    out = np.full(n, np.nan)
+#: Samples per block of :func:`_nearest_ticks` (its temporaries stay at a few MiB).
+_BLOCK = 1 << 18
+
+
+def _nearest_ticks(t: np.ndarray, t0: int, dt_ns: float) -> np.ndarray:
+    """Each sample's nearest tick, ``rint((t - t0) / dt_ns)``, computed block by block."""
+    idx = np.empty(t.size, dtype=np.int64)
+    for a in range(0, t.size, _BLOCK):
+        idx[a:a + _BLOCK] = np.rint((t[a:a + _BLOCK] - t0) / dt_ns)
+    return idx
+
+
+def _tick_distance(t: np.ndarray, idx: np.ndarray, t0: int, dt_ns: float) -> np.ndarray:
+    """Each sample's distance from its tick ``idx``. [ticks]"""
+    dist = np.empty(t.size)
+    for a in range(0, t.size, _BLOCK):
+        dist[a:a + _BLOCK] = np.abs((t[a:a + _BLOCK] - t0) / dt_ns - idx[a:a + _BLOCK])
+    return dist
+
+
+def _nearest_samples(idx: np.ndarray, dist: np.ndarray) -> np.ndarray | None:
+    """Which of the samples on ticks ``idx`` (non-decreasing) win their tick, the nearest
+    one per tick: their positions, or None when every sample has a tick of its own."""
     if not len(idx):
-        return out
+        return None
     new_group = np.r_[True, idx[1:] != idx[:-1]]
     if new_group.all():
-        out[idx] = values
-        return out
+        return None
     starts = np.flatnonzero(new_group)
     gid = np.cumsum(new_group) - 1
     best = np.minimum.reduceat(dist, starts)
     cand = np.flatnonzero(dist == best[gid])
     g = gid[cand]
-    keep = cand[np.r_[True, g[1:] != g[:-1]]]
-    out[idx[keep]] = values[keep]
+    return cand[np.r_[True, g[1:] != g[:-1]]]
+
+
+def _nearest(idx: np.ndarray, dist: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """Place ``values`` on ticks ``idx`` (non-decreasing), the nearest sample per tick winning."""
+    out = np.full(n, np.nan)
+    keep = _nearest_samples(idx, dist)
+    if keep is None:
+        out[idx] = values
+    else:
+        out[idx[keep]] = values[keep]
     return out
+
+
+def _nearest_sparse(idx: np.ndarray, dist: np.ndarray, values: np.ndarray) -> _Samples:
+    """:func:`_nearest`'s result held as its samples."""
+    keep = _nearest_samples(idx, dist)
+    if keep is None:
+        return _Samples(idx.copy(), values.copy())
+    return _Samples(idx[keep], values[keep])
 
 
 def _column_keys(frames: dict[str, pd.DataFrame]) -> dict[tuple[str, str], str]:
@@ -213,7 +337,7 @@ def build_timeline(
     ticks = t0 + np.round(np.arange(n) * dt_ns).astype(np.int64)
     wanted = set(variables) if variables is not None else None
 
-    values: dict[str, np.ndarray] = {}
+    values: dict[str, np.ndarray | _Samples] = {}
     labels: dict[str, np.ndarray] = {}
     streams: dict[str, str] = {}
     keys = _column_keys(frames)
@@ -223,20 +347,20 @@ def build_timeline(
                 if wanted is None or c in wanted or key in wanted]
         if not cols:
             continue
-        t = time_ns(frame.index)
+        t = frame.index.as_unit("ns").asi8  # read only: not modified below
         order = None
-        if len(t) > 1 and np.any(np.diff(t) < 0):
+        if len(t) > 1 and np.any(t[1:] < t[:-1]):
             order = np.argsort(t, kind="stable")
             t = t[order]
-        offset = (t - t0) / dt_ns
-        idx_all = np.rint(offset).astype(np.int64)
+        idx_all = _nearest_ticks(t, t0, dt_ns)
         inside = (idx_all >= 0) & (idx_all < n)
-        dist_all = np.abs(offset - idx_all)
-        del offset
         # fast path: every sample on its own tick inside the clock (a regular stream)
-        distinct = bool(inside.all()) and (len(t) < 2 or bool(np.all(np.diff(idx_all) > 0)))
+        distinct = bool(inside.all()) and (len(t) < 2 or bool(np.all(idx_all[1:] > idx_all[:-1])))
         # the stream is on the clock itself (one sample per tick, every tick)
         on_clock = distinct and len(idx_all) == n and (n == 0 or idx_all[0] == 0)
+        # the distance to the tick, only where two samples may share one
+        dist_all = None if distinct else _tick_distance(t, idx_all, t0, dt_ns)
+        slow = len(t) < SPARSE_SHARE * n
         for c, key in cols:
             column = frame[c].to_numpy()
             if order is not None:
@@ -249,15 +373,26 @@ def build_timeline(
                     view.flags.writeable = False
                     values[key] = view
                     continue
+                if distinct and slow:
+                    finite = np.isfinite(v)
+                    # the stream's columns share one ticks array when they have no NaN
+                    values[key] = (_Samples(idx_all, v.copy()) if finite.all()
+                                   else _Samples(idx_all[finite], v[finite]))
+                    continue
                 if distinct:
                     out = np.full(n, np.nan)
                     out[idx_all] = v  # NaN samples stay NaN: same as no sample
                     values[key] = out
                     continue
                 ok = inside & np.isfinite(v)
+                if slow:
+                    values[key] = _nearest_sparse(idx_all[ok], dist_all[ok], v[ok])
+                    continue
                 values[key] = _nearest(idx_all[ok], dist_all[ok], v[ok], n)
             else:
                 ok = inside & pd.notna(column)
+                if dist_all is None:
+                    dist_all = _tick_distance(t, idx_all, t0, dt_ns)
                 placed = np.full(n, None, dtype=object)
                 placed_vals = _nearest(idx_all[ok], dist_all[ok],
                                        np.flatnonzero(ok).astype(np.float64), n)
@@ -269,7 +404,8 @@ def build_timeline(
         if missing:
             raise ConfigurationError(f"variable(s) {missing} not in the log")
     for array in values.values():
-        array.flags.writeable = False
+        for a in (array if isinstance(array, _Samples) else (array,)):
+            a.flags.writeable = False
     time = pd.DatetimeIndex(ticks.astype("datetime64[ns]"), name="time").tz_localize("UTC")
-    return Timeline(time=time, rate=rate, dt=1.0 / rate, values=values, labels=labels,
-                    streams=streams)
+    return Timeline(time=time, rate=rate, dt=1.0 / rate, values=StreamValues(n, values),
+                    labels=labels, streams=streams)

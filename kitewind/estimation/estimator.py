@@ -343,8 +343,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     # the streams they do not (a ground setup's GPS, pitot and accelerometer; 275 MiB on a
     # 10-hour, 100 Hz day, docs/performance.md)
     keep = problem_streams(selection.used) | set(STARTUP_STREAMS)
-    timeline = replace(timeline, values={k: v for k, v in timeline.values.items() if k in keep},
-                       labels={})
+    timeline = timeline.select(keep)
     release_freed_memory()
     model_options = dict(force_model=opts.force_model, all_lines=opts.all_lines,
                          angle_model_error=opts.angle_model_error,
@@ -375,14 +374,14 @@ def estimate(log: FlightLog, *, system: System | None = None,
         problem = build_problem(timeline, seg, used=selection.used, mode=mode, system=system,
                                 tuning=tuning, layout=layout,
                                 model_options={**model_options, "angle_model": model},
-                                dtype=dtype)
+                                dtype=dtype,
+                                keep=STARTUP_STREAMS if k_pass == passes - 1 else None)
         last = k_pass == passes - 1
         if last:
-            # only the start-up reads the timeline from here on: let go of the streams it
-            # does not (they may share memory with the log's; 0.4 GB on a 10-hour, 100 Hz
-            # day), and of what building the problem left in the heap
-            timeline = replace(timeline, values={k: v for k, v in timeline.values.items()
-                                                 if k in STARTUP_STREAMS}, labels={})
+            # only the start-up reads the timeline from here on: the problem let go of the
+            # streams it does not as it was built (they may share memory with the log's;
+            # 0.4 GB on a 10-hour, 100 Hz day); and of what building it left in the heap
+            timeline = timeline.select(STARTUP_STREAMS)
             release_freed_memory()
         if vbias is None:
             vbias = _gps_velocity_bias(problem)
@@ -412,7 +411,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         run_opts = opts if last else replace(opts, smooth=True)
         if last:
             # nothing reads the timeline's streams from here on
-            timeline = replace(timeline, values={}, labels={})
+            timeline = timeline.select(())
             release_freed_memory()
         if mean is None:
             # the passes write their rows straight into the result's arrays (views of the

@@ -10,6 +10,7 @@ bounds and layout), the way dynamax passes ``params`` and ``hyperparams``. The s
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,6 +21,7 @@ from ..data_formats.systems import System
 from ..data_formats.timeline import Timeline
 from ..exceptions import EstimationError
 from ..model import spec
+from ._memory import release_freed_memory
 from .flying import fill_gaps
 from .setups import SOURCE_VARIABLE
 from .tuning import Tuning
@@ -276,18 +278,29 @@ def build_measurements(timeline: Timeline, seg: slice, used: tuple[str, ...], *,
 
 
 def build_measurement_columns(timeline: Timeline, seg: slice, used: tuple[str, ...], *,
-                              dtype: Any = np.float64) -> tuple[np.ndarray, np.ndarray]:
+                              dtype: Any = np.float64,
+                              release: Collection[str] = ()) -> tuple[np.ndarray, np.ndarray]:
     """The columns of :func:`build_measurements` that are ``used`` only, and the spec
     channel of each (a ground setup measures 3-5 of the spec's 21 channels: the rest of a
-    long log's matrix would be NaN)."""
+    long log's matrix would be NaN).
+
+    The timeline's streams in ``release`` are let go of (:meth:`StreamValues.discard`)
+    once their channel is built, and the freed pages given back to the system: a long
+    log's memory, when the caller hands them over.
+    """
     columns = np.array([j for j, ch in enumerate(spec.CHANNELS) if ch.name in used],
                        dtype=np.int64)
+    sources = [SOURCE_VARIABLE[spec.CHANNELS[j].name] for j in columns]
     n = seg.stop - seg.start
     z = np.empty((n, columns.size), dtype=dtype)
     for i, j in enumerate(columns):
         ch = spec.CHANNELS[j]
-        src = timeline.values[SOURCE_VARIABLE[ch.name]][seg]
+        src = timeline.values[sources[i]][seg]
         z[:, i] = src**2 if ch.transform == "square" else src
+        del src
+        if sources[i] in release and sources[i] not in sources[i + 1:]:
+            timeline.values.discard((sources[i],))
+            release_freed_memory()  # the log's arrays sit in a heap that keeps freed pages
     return z, columns
 
 
@@ -299,7 +312,8 @@ def problem_streams(used: tuple[str, ...]) -> frozenset[str]:
 def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode: str,
                   system: System, tuning: Tuning, layout: spec.Layout,
                   model_options: dict[str, Any] | None = None,
-                  dtype: Any = np.float64) -> FilterProblem:
+                  dtype: Any = np.float64, keep: Collection[str] | None = None,
+                  ) -> FilterProblem:
     """Assemble the filter problem of the flying part ``seg`` of a timeline.
 
     Parameters
@@ -324,6 +338,11 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
     dtype : numpy dtype
         Of the inputs ``u`` and measurements ``z`` (float32 for a long log: half the
         memory; the filter computes in float64).
+    keep : collection of str, optional
+        When given, the caller hands the timeline over: every stream not in ``keep`` is let
+        go of (:meth:`~kitewind.data_formats.timeline.StreamValues.discard`) as soon as the
+        problem is done with it, so that a long log's streams do not all stay in memory
+        while the measurements are built (a 10-hour, 100 Hz day's peak).
     """
     as_inputs: tuple[str, ...] = ()
     if mode == "reel-speed":
@@ -333,7 +352,14 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
         used = tuple(c for c in used if c not in as_inputs)
     u = build_inputs(timeline, seg, mode=mode,
                      kcu_distance=float(getattr(system, "kcu_distance", 0.0)), dtype=dtype)
-    z, z_columns = build_measurement_columns(timeline, seg, used, dtype=dtype)
+    release: frozenset[str] = frozenset()
+    if keep is not None:
+        release = frozenset(timeline.values) - frozenset(keep)
+        # the inputs' streams that no channel reads
+        timeline.values.discard(release - {SOURCE_VARIABLE[c] for c in used})
+        release_freed_memory()
+    z, z_columns = build_measurement_columns(timeline, seg, used, dtype=dtype,
+                                             release=release)
     options = dict(model_options or {})
     p = kite_model.pack_parameters(system, layout=layout, **options)
     # the filter adds the line's turn at the prior mean only for the frozen line model; in

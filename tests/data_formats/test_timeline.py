@@ -56,6 +56,40 @@ def test_slow_sensor_is_not_held_and_nearest_sample_wins():
     assert tl.available("gps_position_x") and not tl.available("winch_torque")
 
 
+def test_a_slow_stream_is_held_as_its_samples_and_reads_as_the_dense_one():
+    # 1 Hz beside a 100 Hz clock: a share of 0.01 of the ticks; 2 of 20 samples NaN
+    n = 2000
+    t = T0 + np.arange(n) * 10 * MS
+    slow = np.arange(20.0)
+    slow[[3, 7]] = np.nan
+    log = FlightLog(streams={
+        "tether": make_frame(t, {"tether_length": np.arange(float(n))}),
+        "anemometer": make_frame(T0 + np.arange(20) * 1000 * MS + 3 * MS,
+                                 {"ground_wind_speed": slow}),
+        "gps": make_frame(T0 + np.array([0, 4, 996, 1001]) * MS,  # two on tick 0, two on 100
+                          {"gps_position_x": np.array([1.0, 2.0, 3.0, 4.0])}),
+    })
+    tl = build_timeline(log)
+    assert tl.values.sparse("ground_wind_speed") and tl.values.sparse("gps_position_x")
+    assert not tl.values.sparse("tether_length")
+    wind = tl.values["ground_wind_speed"]
+    assert wind.shape == (n,) and wind.dtype == np.float64
+    expected = np.full(n, np.nan)
+    expected[np.arange(20) * 100] = slow
+    np.testing.assert_array_equal(wind, expected)
+    np.testing.assert_array_equal(tl.mask("ground_wind_speed"), np.isfinite(expected))
+    gps = tl.values["gps_position_x"]
+    assert gps[0] == 1.0 and gps[100] == 4.0 and np.isfinite(gps).sum() == 2  # nearest wins
+    with pytest.raises(ValueError):
+        wind[0] = 1.0
+    # select keeps the samples; discard lets a stream go
+    sub = tl.select(["ground_wind_speed", "nope"])
+    assert set(sub.values) == {"ground_wind_speed"} and sub.values.sparse("ground_wind_speed")
+    assert sub.available("ground_wind_speed")
+    sub.values.discard(["ground_wind_speed"])
+    assert not sub.available("ground_wind_speed") and "ground_wind_speed" in tl.values
+
+
 def test_at_most_one_sample_per_tick():
     tl = build_timeline(_log())
     # 40 Hz airspeed on a 20 Hz clock: sample 2k sits on tick k, sample 2k+1 is 25 ms off

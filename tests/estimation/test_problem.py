@@ -86,8 +86,6 @@ def test_the_problem_reads_only_the_streams_it_declares(pointmass_flight):
     # estimate() lets go of every other timeline stream before it builds the problem
     # (a long log's memory), so building it from a timeline that holds only those must
     # give the same problem as from the whole timeline
-    import dataclasses
-
     from kitewind.data_formats.timeline import build_timeline
     from kitewind.estimation.problem import build_problem, problem_streams
     from kitewind.estimation.setups import resolve_setup
@@ -102,14 +100,21 @@ def test_the_problem_reads_only_the_streams_it_declares(pointmass_flight):
         keep = problem_streams(used)
         dropped = set(timeline.values) - keep
         assert dropped or setup == "gps"  # the ground setup's GPS, pitot, accelerometer
-        pruned = dataclasses.replace(
-            timeline, values={k: v for k, v in timeline.values.items() if k in keep})
+        pruned = timeline.select(keep)
         seg = slice(0, len(timeline.time))
         args = dict(used=used, mode="reel-speed", system=log.system,
                     tuning=default_tuning(log.system), layout=Layout())
         a, b = build_problem(timeline, seg, **args), build_problem(pruned, seg, **args)
         np.testing.assert_array_equal(a.u, b.u)
         np.testing.assert_array_equal(a.z, b.z)
+        # handed over (``keep``), the timeline loses every other stream as it is read, and
+        # the problem is the same
+        handed = pruned.select(pruned.values)
+        c = build_problem(handed, seg, keep=("tether_force",), **args)
+        np.testing.assert_array_equal(a.u, c.u)
+        np.testing.assert_array_equal(a.z, c.z)
+        assert set(handed.values) == {"tether_force"}
+        assert set(pruned.values) == keep & set(timeline.values)  # not the one handed over
 
 
 def _kite_problem(flight, setup: str, seg: slice, **kwargs):
