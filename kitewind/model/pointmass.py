@@ -330,7 +330,8 @@ _EPS = 1e-9
 #: its autocorrelation at 0.74 after 1 s and 0.23 after 2 s on the rigid-body simulator. [s]
 RADIAL_SPEED_TIME = 2.0
 #: The ``state`` angle model's turn relaxes within this share of the line's drag time
-#: (:func:`_step`: the second-order term of a drag-damped line, 7/10).
+#: (:func:`_step`: the second-order term of a drag-damped line, 7/10), the drag time of the
+#: direction the line's shape moves in (along the kite's crosswind motion or across it).
 LINE_RELAXATION = 0.7
 
 
@@ -579,20 +580,24 @@ def _line_ground_load(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_s
     is the measured tension, its direction the line's tangent at the ground (a taut line
     carries force only along itself). [N]
     """
-    q0, q1, q2, _ = _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1,
-                                line_shear, mu, dia, p, veer)
+    q0, q1, q2, _, _ = _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1,
+                                   line_shear, mu, dia, p, veer)
     return q0, q1, q2
 
 
 @numba.njit(cache=True)
 def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, mu, dia, p,
                 veer=0.0):
-    """:func:`_line_ground_load` and the line's drag damping ``int_0^1 c(s) s (1 - s) ds``.
+    """:func:`_line_ground_load` and the line's drag damping ``int_0^1 c(s) s (1 - s) ds``
+    along the kite's crosswind motion and across it.
 
-    ``c(s)`` [kg/(m s)] is the drag's change per unit of the element's speed along the
-    kite's crosswind motion: ``k (|u| + (u . e)^2 / |u|)`` for the normal relative wind
-    ``u`` and the motion's direction ``e`` (``1.5 k |u|`` when the kite does not move
-    crosswind). Returns ``(Q0, Q1, Q2, damping)``. [N], [kg/(m s)]
+    ``c(s)`` [kg/(m s)] is the drag's change per unit of the element's speed in a
+    direction ``d``: ``k (|u| + (u . d)^2 / |u|)`` for the normal relative wind ``u`` (the
+    derivative of the quadratic drag ``k |u| u``), with ``d`` the motion's direction ``e``
+    and then ``r x e``, across it in the plane normal to the line. Where the relative
+    wind is the element's own motion (the outer line of a fast kite) that is ``2 k |u|``
+    along and ``k |u|`` across; ``1.5 k |u|`` both when the kite does not move crosswind.
+    Returns ``(Q0, Q1, Q2, damping along, damping across)``. [N], [kg/(m s)]
     """
     k = 0.5 * p[P_RHO] * dia * p[P_TETHER_CD]
     vr = v0 * rx + v1 * ry + v2 * rz
@@ -605,7 +610,12 @@ def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, 
         e0 /= ne
         e1 /= ne
         e2 /= ne
+    # across the motion, in the plane normal to the line: r x e
+    c0 = ry * e2 - rz * e1
+    c1 = rz * e0 - rx * e2
+    c2 = rx * e1 - ry * e0
     damping = 0.0
+    damping_across = 0.0
     g = p[P_GRAVITY]
     sheared = line_shear != 0.0
     turn = veer * rz * length  # the wind at the line's end against the wind at the ground
@@ -638,13 +648,16 @@ def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, 
         dn = k * nu
         if nu > 1e-9:
             ue = u0 * e0 + u1 * e1 + u2 * e2
+            uc = u0 * c0 + u1 * c1 + u2 * c2
             damping += _QUAD_W[i] * s * (1.0 - s) * k * (
                 nu + ue * ue / nu if moving else 1.5 * nu)
+            damping_across += _QUAD_W[i] * s * (1.0 - s) * k * (
+                nu + uc * uc / nu if moving else 1.5 * nu)
         c = _QUAD_W[i] * (1.0 - s)
         q0 += c * (dn * u0 - mu * s * a0)
         q1 += c * (dn * u1 - mu * s * a1)
         q2 += c * (dn * u2 - mu * s * a2 - mu * g)
-    return q0 * length, q1 * length, q2 * length, damping
+    return q0 * length, q1 * length, q2 * length, damping, damping_across
 
 
 @numba.njit(cache=True)
@@ -724,12 +737,30 @@ def _step(q, u, p, dt, out):
         # lag of tau_d; its inertia), so the relaxation carries only the second order: the
         # ground slope of a drag-damped line whose end moves, kL / sinh(kL) with
         # (kL)^2 = 6 i omega tau_d, is 1 - i omega tau_d - 0.7 omega^2 tau_d^2, and a
-        # relaxed turn -i omega tau_d / (1 + i omega tau) gives that for tau = 0.7 tau_d
-        d_el, d_az, tension, tau_d = _line_turn(out, u, lam, p)
+        # relaxed turn -i omega tau_d / (1 + i omega tau) gives that for tau = 0.7 tau_d.
+        # tau_d comes from the line's linearised drag damping: the drag's change with the
+        # speed of the line's deviation from the quasi-static shape, in the deviation's
+        # direction. Along the kite's crosswind motion (the bow grows or shrinks) that is
+        # the motion's 2 k |u| on the outer line; across it (the bow turns as the kite
+        # turns) k |u|, half as much. So each part of the deviation relaxes with its own
+        # drag time.
+        d_el, d_az, tension, tau_d, tau_x, b_el, b_az = _line_turn_full(out, u, lam, p)
         tau = LINE_RELAXATION * tau_d
+        tau_c = LINE_RELAXATION * tau_x
         g = 1.0 - math.exp(-dt / tau) if tau > 1e-9 else 1.0
-        out[i] = q[i] + g * (d_el - q[i])
-        out[i + 1] = q[i + 1] + g * (d_az - q[i + 1])
+        gc = 1.0 - math.exp(-dt / tau_c) if tau_c > 1e-9 else 1.0
+        ce = math.sqrt(out[_IX0] * out[_IX0] + out[_IX0 + 1] * out[_IX0 + 1])
+        rr = math.sqrt(ce * ce + out[_IX0 + 2] * out[_IX0 + 2])
+        ce = ce / rr if rr > _EPS else 1.0
+        if ce < 1e-3:
+            ce = 1e-3
+        de = d_el - q[i]
+        da = (d_az - q[i + 1]) * ce
+        along = de * b_el + da * b_az
+        xe = de - along * b_el
+        xa = da - along * b_az
+        out[i] = q[i] + g * along * b_el + gc * xe
+        out[i + 1] = q[i + 1] + (g * along * b_az + gc * xa) / ce
     return lam, va2
 
 
@@ -767,13 +798,23 @@ def hx_into(q, u, p, out):
 
 @numba.njit(cache=True)
 def _line_turn(q, u, lam, p):
+    """:func:`_line_turn_full`'s turn, tension and drag time along the motion."""
+    d_el, d_az, tension, tau, _, _, _ = _line_turn_full(q, u, lam, p)
+    return d_el, d_az, tension, tau
+
+
+@numba.njit(cache=True)
+def _line_turn_full(q, u, lam, p):
     """Turn of the angle-sensing line's tangent at the ground from the chord.
 
-    Returns ``(elevation turn, azimuth turn, tension, drag time)``: the line's own loads
-    (:func:`_line_ground_load`, with its own mass and diameter) against its measured tension
-    (``U_ANGLE_TENSION``; the model's ``lambda`` when missing), and the time its drag needs
-    to carry a crosswind motion of the kite down to the ground, ``L^2 int c s (1 - s) ds / T``
-    (:func:`_line_loads`). [rad], [rad], [N], [s]
+    Returns ``(elevation turn, azimuth turn, tension, drag time along, drag time across,
+    b_el, b_az)``: the line's own loads (:func:`_line_ground_load`, with its own mass and
+    diameter) against its measured tension (``U_ANGLE_TENSION``; the model's ``lambda``
+    when missing); the time its drag needs to carry a crosswind motion of the kite down to
+    the ground, ``L^2 int c s (1 - s) ds / T`` (:func:`_line_loads`), for a motion along the
+    kite's crosswind velocity and across it; and that velocity's direction in
+    (elevation, azimuth x cos elevation), ``(1, 0)`` when the kite does not move
+    crosswind. [rad], [rad], [N], [s], [s], [-], [-]
     """
     x0 = q[_IX0]
     x1 = q[_IX0 + 1]
@@ -787,10 +828,10 @@ def _line_turn(q, u, lam, p):
     w0, w1, shear = _profile(q, x2, p)
     length = _line_length(r, p)
     k = length / r  # the kite's velocity and acceleration scaled to the line's end
-    g0, g1, g2, damping = _line_loads(rx, ry, rz, length, k * q[_IV0], k * q[_IV0 + 1],
-                                      k * q[_IV0 + 2], k * q[_IA0], k * q[_IA0 + 1],
-                                      k * q[_IA0 + 2], w0, w1, shear, p[P_ANGLE_MU],
-                                      p[P_ANGLE_DIAMETER], p, _veer(q, p))
+    g0, g1, g2, damping, damping_across = _line_loads(
+        rx, ry, rz, length, k * q[_IV0], k * q[_IV0 + 1], k * q[_IV0 + 2], k * q[_IA0],
+        k * q[_IA0 + 1], k * q[_IA0 + 2], w0, w1, shear, p[P_ANGLE_MU], p[P_ANGLE_DIAMETER],
+        p, _veer(q, p))
     tension = u[U_ANGLE_TENSION]
     if not (tension > 1.0):
         tension = lam if lam > 1.0 else 1.0
@@ -810,7 +851,26 @@ def _line_turn(q, u, lam, p):
         d_az -= 2.0 * math.pi
     elif d_az < -math.pi:
         d_az += 2.0 * math.pi
-    return d_el, d_az, tension, length * length * damping / tension
+    # the kite's crosswind motion in (elevation, azimuth x cos elevation)
+    vr = q[_IV0] * rx + q[_IV0 + 1] * ry + q[_IV0 + 2] * rz
+    m0 = q[_IV0] - vr * rx
+    m1 = q[_IV0 + 1] - vr * ry
+    m2 = q[_IV0 + 2] - vr * rz
+    rho = math.sqrt(rx * rx + ry * ry)
+    b_el = 1.0
+    b_az = 0.0
+    if rho > 1e-9:
+        b_el = (-(rz * rx / rho) * m0 - (rz * ry / rho) * m1 + rho * m2)
+        b_az = (-(ry / rho) * m0 + (rx / rho) * m1)
+        nb = math.sqrt(b_el * b_el + b_az * b_az)
+        if nb > 1e-6:
+            b_el /= nb
+            b_az /= nb
+        else:
+            b_el = 1.0
+            b_az = 0.0
+    scale = length * length / tension
+    return (d_el, d_az, tension, scale * damping, scale * damping_across, b_el, b_az)
 
 
 @numba.njit(cache=True)

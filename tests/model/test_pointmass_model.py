@@ -650,9 +650,11 @@ def test_radial_speed_offset_adds_to_the_drum_speed_and_relaxes():
 def test_line_turn_state_relaxes_within_the_line_drag_time():
     # The `state` angle model's turn relaxes to the quasi-static one within 0.7 tau_d, tau_d
     # = L^2 int c(s) s (1 - s) ds / T the time the line's drag needs to carry a crosswind
-    # motion of the kite to the ground. In still air, with the kite moving crosswind at v,
-    # the element at s meets -s v: c(s) = k (s v + s v) = 2 k s v, so the integral is
-    # k v / 6 (Gauss-Legendre of 5 points is exact for that cubic).
+    # motion of the kite to the ground, c(s) the drag's change with the element's speed in
+    # the direction the line's shape moves. In still air, with the kite moving crosswind at
+    # v, the element at s meets -s v: along the motion c(s) = k (s v + s v) = 2 k s v, so
+    # the integral is k v / 6 (Gauss-Legendre of 5 points is exact for that cubic); across
+    # the motion c(s) = k s v, half of it.
     from kitewind.model import pointmass as pm
     from kitewind.model import spec
 
@@ -662,12 +664,15 @@ def test_line_turn_state_relaxes_within_the_line_drag_time():
     r = (math.cos(el), 0.0, math.sin(el))
     args = (r[0], r[1], r[2], length, 0.0, v, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
             p[pm.P_ANGLE_MU], p[pm.P_ANGLE_DIAMETER], p)
-    *load, damping = pm._line_loads(*args)
+    *load, damping, across = pm._line_loads(*args)
     k = 0.5 * p[P_RHO] * p[pm.P_ANGLE_DIAMETER] * p[P_TETHER_CD]
     assert damping == pytest.approx(k * v / 6.0, rel=1e-12)
+    assert across == pytest.approx(k * v / 12.0, rel=1e-12)
     assert tuple(load) == pm._line_ground_load(*args)  # the same loads, to the bit
     # one step of fx moves the turn states towards the line's quasi-static turn by
-    # 1 - exp(-dt / (0.7 tau_d)), tau_d from the propagated state and the measured tension
+    # 1 - exp(-dt / (0.7 tau)), tau from the propagated state and the measured tension: the
+    # azimuth's part (along the motion, here the azimuth) with the drag time along, the
+    # elevation's (across it) with the drag time across
     q = np.zeros(layout.n)
     q[:NX] = state_vector(length * np.array(r), np.array([0.0, v, 0.0]), np.array([0.0, 0.0]),
                           c_L=0.8, c_D=0.15, c_u=0.0)
@@ -675,7 +680,9 @@ def test_line_turn_state_relaxes_within_the_line_drag_time():
     dt = 0.01
     out = fx(q, u, p, dt)
     d_el, d_az, t_used, tau_d = pm._line_turn(out, u, 0.0, p)
+    *_, tau_x, b_el, b_az = pm._line_turn_full(out, u, 0.0, p)
     assert t_used == tension
+    assert abs(b_el) < 1e-3 and b_az == pytest.approx(1.0, abs=1e-6)  # moving in azimuth
     r_new = float(np.linalg.norm(out[IX]))
     line = pm._line_length(r_new, p)
     scale = line / r_new  # the kite's velocity and acceleration at the line's end
@@ -684,11 +691,22 @@ def test_line_turn_state_relaxes_within_the_line_drag_time():
                                  p[pm.P_ANGLE_DIAMETER], p)[3]
     assert tau_d == pytest.approx(line**2 * damping_new / tension, rel=1e-12)
     assert 0.05 < tau_d < 5.0
+    assert tau_x == pytest.approx(0.5 * tau_d, rel=1e-9)  # still air: across is half
     g = 1.0 - math.exp(-dt / (pm.LINE_RELAXATION * tau_d))
+    gx = 1.0 - math.exp(-dt / (pm.LINE_RELAXATION * tau_x))
     i = layout.index("elevation_turn")
     assert abs(d_el) > 1e-4 and abs(d_az) > 1e-4  # weight and drag turn the line
-    assert out[i] == pytest.approx(g * d_el, rel=1e-9)
-    assert out[i + 1] == pytest.approx(g * d_az, rel=1e-9)
+    # the deviation (from zero turn) split along the motion b and across it, in
+    # (elevation, azimuth x cos elevation); the step's gravity tilts b by 4e-4 rad
+    ce = math.hypot(out[IX][0], out[IX][1]) / float(np.linalg.norm(out[IX]))
+    dev = np.array([d_el, d_az * ce])
+    b = np.array([b_el, b_az])
+    along = (dev @ b) * b
+    moved = g * along + gx * (dev - along)
+    assert out[i] == pytest.approx(moved[0], rel=1e-12)
+    assert out[i + 1] == pytest.approx(moved[1] / ce, rel=1e-12)
+    assert out[i] == pytest.approx(gx * d_el, rel=2e-3)  # mostly across: the faster one
+    assert out[i + 1] == pytest.approx(g * d_az, rel=2e-3)
 
 
 def test_line_relaxation_matches_a_drag_damped_line():
