@@ -48,6 +48,10 @@ def run_case(fidelity: str, system: str, scenario: str, speed: float | None, dur
                    shear_exponent=shear_exponent,
                    veer=None if veer is None else math.radians(veer) / 100.0)
     t_sim = time.perf_counter() - t0
+    unknown = sorted(set(without) - set(sim.log.streams))
+    if unknown:
+        raise ValueError(f"--without {unknown}: no such log stream; the log has "
+                         f"{sorted(sim.log.streams)}")
     log = replace(sim.log, streams={k: f for k, f in sim.log.streams.items()
                                     if k not in without})
     changes = None

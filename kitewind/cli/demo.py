@@ -27,6 +27,11 @@ def command(
     scenario: Annotated[str, typer.Option(
         metavar="steady|step|shear|day",
         help="Simulated wind (see kitewind simulate --help).")] = "shear",
+    wind_profile: Annotated[str, typer.Option(
+        metavar="power|log|none",
+        help="The estimate's wind: a profile with shear and veer states (the demo flies a "
+             "sheared, veering wind), or none: one wind for the tether sphere, "
+             "kitewind estimate's default.")] = "power",
 ) -> None:
     """Simulate a pumping flight with a lidar at several heights, estimate the wind
     (smoothed), build the HTML and PDF reports, and print the headline: ten-minute wind
@@ -37,12 +42,15 @@ def command(
     check_choice("--fidelity", fidelity, ("rigid", "point"))
     check_choice("--setup", setup, ("ground", "airborne", "gps"))
     check_choice("--scenario", scenario, ("steady", "step", "shear", "day"))
+    check_choice("--wind-profile", wind_profile, ("power", "log", "none"))
 
     typer.echo(f"kitewind demo -> {output}/")
     args = ["kitewind", "demo", "-o", str(output), "--duration", f"{duration:g}", "--seed",
-            str(seed), "--fidelity", fidelity, "--setup", setup, "--scenario", scenario]
+            str(seed), "--fidelity", fidelity, "--setup", setup, "--scenario", scenario,
+            "--wind-profile", wind_profile]
     res = run_demo(output, duration=duration, seed=seed, fidelity=fidelity, setup=setup,
-                   scenario=scenario, stage=lambda line: typer.echo(f"  {line}"),
+                   scenario=scenario, wind_profile=wind_profile,
+                   stage=lambda line: typer.echo(f"  {line}"),
                    command_line=" ".join(args))
     h = res.headline
     n = h["lidar_windows"]

@@ -33,22 +33,24 @@ SPARSE_SHARE = 0.25
 
 
 class _Samples(NamedTuple):
-    """A slow stream's finite samples: their ticks (increasing) and values."""
+    """A slow stream's samples that are not NaN: their ticks (increasing) and values."""
 
     ticks: np.ndarray
     values: np.ndarray
 
 
 class StreamValues(Mapping):
-    """Variable name to float64 array ``(N,)`` on the clock, read-only.
+    """Variable name to float64 array ``(N,)`` on the clock (the arrays are read-only).
 
     A mapping like a dict of arrays; a slow stream is stored as its samples and expanded
     (NaN between them) on each read, so keep the array while you use it rather than read
-    it again per step.
+    it again per step. :meth:`discard` lets go of streams.
     """
 
     def __init__(self, n: int, items: Mapping[str, np.ndarray | _Samples] | None = None):
         self._n = int(n)
+        if isinstance(items, StreamValues):  # as held, not expanded
+            items = items._items
         self._items: dict[str, np.ndarray | _Samples] = dict(items or {})
 
     def __getitem__(self, key: str) -> np.ndarray:
@@ -76,7 +78,7 @@ class StreamValues(Mapping):
         """Whether ``key`` has a finite sample (without expanding a slow stream)."""
         item = self._items[key]
         if isinstance(item, _Samples):
-            return bool(item.ticks.size)
+            return bool(np.isfinite(item.values).any())
         return bool(np.isfinite(item).any())
 
     def sparse(self, key: str) -> bool:
@@ -86,11 +88,15 @@ class StreamValues(Mapping):
     def discard(self, names: Iterable[str]) -> None:
         """Let go of the streams ``names`` (those held): for a caller that hands the
         timeline over, so that a long log's memory goes back as its streams are used."""
+        if isinstance(names, str):
+            raise TypeError("discard takes a collection of names, not one name")
         for name in names:
             self._items.pop(name, None)
 
     def select(self, names: Iterable[str]) -> StreamValues:
         """The streams ``names`` that this holds, as they are held (no expansion)."""
+        if isinstance(names, str):
+            raise TypeError("select takes a collection of names, not one name")
         wanted = set(names)
         return StreamValues(self._n, {k: v for k, v in self._items.items() if k in wanted})
 
@@ -182,7 +188,8 @@ def _utc(value: object, name: str) -> int:
     return int(stamp.tz_convert("UTC").as_unit("ns").value)
 
 
-#: Samples per block of :func:`_nearest_ticks` (its temporaries stay at a few MiB).
+#: Samples per block of :func:`_nearest_ticks` and :func:`_tick_distance` (their
+#: temporaries stay at a few MiB).
 _BLOCK = 1 << 18
 
 
@@ -232,8 +239,8 @@ def _nearest(idx: np.ndarray, dist: np.ndarray, values: np.ndarray, n: int) -> n
 def _nearest_sparse(idx: np.ndarray, dist: np.ndarray, values: np.ndarray) -> _Samples:
     """:func:`_nearest`'s result held as its samples."""
     keep = _nearest_samples(idx, dist)
-    if keep is None:
-        return _Samples(idx.copy(), values.copy())
+    if keep is None:  # the caller's arrays are its own (boolean-index) copies
+        return _Samples(idx, values)
     return _Samples(idx[keep], values[keep])
 
 
@@ -360,7 +367,7 @@ def build_timeline(
         on_clock = distinct and len(idx_all) == n and (n == 0 or idx_all[0] == 0)
         # the distance to the tick, only where two samples may share one
         dist_all = None if distinct else _tick_distance(t, idx_all, t0, dt_ns)
-        slow = len(t) < SPARSE_SHARE * n
+        slow = int(np.count_nonzero(inside)) < SPARSE_SHARE * n
         for c, key in cols:
             column = frame[c].to_numpy()
             if order is not None:
@@ -374,10 +381,11 @@ def build_timeline(
                     values[key] = view
                     continue
                 if distinct and slow:
-                    finite = np.isfinite(v)
-                    # the stream's columns share one ticks array when they have no NaN
-                    values[key] = (_Samples(idx_all, v.copy()) if finite.all()
-                                   else _Samples(idx_all[finite], v[finite]))
+                    # as the dense path: NaN is no sample, +-inf stays; the stream's
+                    # columns share one ticks array when they have no NaN
+                    have = ~np.isnan(v)
+                    values[key] = (_Samples(idx_all, v.copy()) if have.all()
+                                   else _Samples(idx_all[have], v[have]))
                     continue
                 if distinct:
                     out = np.full(n, np.nan)

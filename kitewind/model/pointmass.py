@@ -330,8 +330,8 @@ _EPS = 1e-9
 #: its autocorrelation at 0.74 after 1 s and 0.23 after 2 s on the rigid-body simulator. [s]
 RADIAL_SPEED_TIME = 2.0
 #: The ``state`` angle model's turn relaxes within this share of the line's drag time
-#: (:func:`_step`: the second-order term of a drag-damped line, 7/10), the drag time of the
-#: direction the line's shape moves in (along the kite's crosswind motion or across it).
+#: (:func:`_step`: the second-order term of a drag-damped line, 7/10), for each principal
+#: direction of the line's drag damping its own drag time.
 LINE_RELAXATION = 0.7
 
 
@@ -580,42 +580,40 @@ def _line_ground_load(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_s
     is the measured tension, its direction the line's tangent at the ground (a taut line
     carries force only along itself). [N]
     """
-    q0, q1, q2, _, _ = _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1,
-                                   line_shear, mu, dia, p, veer)
+    q0, q1, q2, _, _, _ = _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1,
+                                      line_shear, mu, dia, p, veer)
     return q0, q1, q2
 
 
 @numba.njit(cache=True)
 def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, mu, dia, p,
                 veer=0.0):
-    """:func:`_line_ground_load` and the line's drag damping ``int_0^1 c(s) s (1 - s) ds``
-    along the kite's crosswind motion and across it.
+    """:func:`_line_ground_load` and the line's drag damping ``int_0^1 C(s) s (1 - s) ds``.
 
-    ``c(s)`` [kg/(m s)] is the drag's change per unit of the element's speed in a
-    direction ``d``: ``k (|u| + (u . d)^2 / |u|)`` for the normal relative wind ``u`` (the
-    derivative of the quadratic drag ``k |u| u``), with ``d`` the motion's direction ``e``
-    and then ``r x e``, across it in the plane normal to the line. Where the relative
-    wind is the element's own motion (the outer line of a fast kite) that is ``2 k |u|``
-    along and ``k |u|`` across; ``1.5 k |u|`` both when the kite does not move crosswind.
-    Returns ``(Q0, Q1, Q2, damping along, damping across)``. [N], [kg/(m s)]
+    ``C(s)`` [kg/(m s)] is the drag's change with the element's velocity in the plane
+    normal to the line, the derivative of the quadratic drag ``k |u| u`` for the normal
+    relative wind ``u``: ``k (|u| I + u u^T / |u|)``. A deviation along ``u`` is damped by
+    ``2 k |u|``, one across it by ``k |u|``. Returned in the basis of the elevation and
+    azimuth unit vectors at the line's end (any normal pair at the zenith).
+    Returns ``(Q0, Q1, Q2, D_ee, D_aa, D_ea)``. [N], [kg/(m s)]
     """
     k = 0.5 * p[P_RHO] * dia * p[P_TETHER_CD]
-    vr = v0 * rx + v1 * ry + v2 * rz
-    e0 = v0 - vr * rx
-    e1 = v1 - vr * ry
-    e2 = v2 - vr * rz
-    ne = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    moving = ne > 1e-6
-    if moving:
-        e0 /= ne
-        e1 /= ne
-        e2 /= ne
-    # across the motion, in the plane normal to the line: r x e
-    c0 = ry * e2 - rz * e1
-    c1 = rz * e0 - rx * e2
-    c2 = rx * e1 - ry * e0
-    damping = 0.0
-    damping_across = 0.0
+    rho = math.sqrt(rx * rx + ry * ry)
+    if rho > 1e-9:
+        el0 = -rz * rx / rho
+        el1 = -rz * ry / rho
+        el2 = rho
+        az0 = -ry / rho
+        az1 = rx / rho
+    else:  # the zenith: any pair normal to the line
+        el0 = -1.0
+        el1 = 0.0
+        el2 = 0.0
+        az0 = 0.0
+        az1 = 1.0
+    d_ee = 0.0
+    d_aa = 0.0
+    d_ea = 0.0
     g = p[P_GRAVITY]
     sheared = line_shear != 0.0
     turn = veer * rz * length  # the wind at the line's end against the wind at the ground
@@ -647,17 +645,17 @@ def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, 
         nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
         dn = k * nu
         if nu > 1e-9:
-            ue = u0 * e0 + u1 * e1 + u2 * e2
-            uc = u0 * c0 + u1 * c1 + u2 * c2
-            damping += _QUAD_W[i] * s * (1.0 - s) * k * (
-                nu + ue * ue / nu if moving else 1.5 * nu)
-            damping_across += _QUAD_W[i] * s * (1.0 - s) * k * (
-                nu + uc * uc / nu if moving else 1.5 * nu)
+            ue = u0 * el0 + u1 * el1 + u2 * el2
+            ua = u0 * az0 + u1 * az1
+            wk = _QUAD_W[i] * s * (1.0 - s) * k
+            d_ee += wk * (nu + ue * ue / nu)
+            d_aa += wk * (nu + ua * ua / nu)
+            d_ea += wk * ue * ua / nu
         c = _QUAD_W[i] * (1.0 - s)
         q0 += c * (dn * u0 - mu * s * a0)
         q1 += c * (dn * u1 - mu * s * a1)
         q2 += c * (dn * u2 - mu * s * a2 - mu * g)
-    return q0 * length, q1 * length, q2 * length, damping, damping_across
+    return q0 * length, q1 * length, q2 * length, d_ee, d_aa, d_ea
 
 
 @numba.njit(cache=True)
@@ -738,12 +736,13 @@ def _step(q, u, p, dt, out):
         # ground slope of a drag-damped line whose end moves, kL / sinh(kL) with
         # (kL)^2 = 6 i omega tau_d, is 1 - i omega tau_d - 0.7 omega^2 tau_d^2, and a
         # relaxed turn -i omega tau_d / (1 + i omega tau) gives that for tau = 0.7 tau_d.
-        # tau_d comes from the line's linearised drag damping: the drag's change with the
-        # speed of the line's deviation from the quasi-static shape, in the deviation's
-        # direction. Along the kite's crosswind motion (the bow grows or shrinks) that is
-        # the motion's 2 k |u| on the outer line; across it (the bow turns as the kite
-        # turns) k |u|, half as much. So each part of the deviation relaxes with its own
-        # drag time.
+        # tau_d comes from the line's linearised drag damping, the drag's change with the
+        # velocity of the line's deviation from the quasi-static shape: a 2 x 2 tensor in
+        # the plane normal to the line, which damps a deviation along the element's
+        # relative wind (on the outer line of a fast kite: along its crosswind motion,
+        # where the bow grows or shrinks) twice as much as one across it (where the bow
+        # turns as the kite turns). So the deviation is split along the tensor's two
+        # principal directions, and each part relaxes with its own drag time.
         d_el, d_az, tension, tau_d, tau_x, b_el, b_az = _line_turn_full(out, u, lam, p)
         tau = LINE_RELAXATION * tau_d
         tau_c = LINE_RELAXATION * tau_x
@@ -798,7 +797,7 @@ def hx_into(q, u, p, out):
 
 @numba.njit(cache=True)
 def _line_turn(q, u, lam, p):
-    """:func:`_line_turn_full`'s turn, tension and drag time along the motion."""
+    """:func:`_line_turn_full`'s turn, tension and slower drag time."""
     d_el, d_az, tension, tau, _, _, _ = _line_turn_full(q, u, lam, p)
     return d_el, d_az, tension, tau
 
@@ -807,14 +806,14 @@ def _line_turn(q, u, lam, p):
 def _line_turn_full(q, u, lam, p):
     """Turn of the angle-sensing line's tangent at the ground from the chord.
 
-    Returns ``(elevation turn, azimuth turn, tension, drag time along, drag time across,
+    Returns ``(elevation turn, azimuth turn, tension, slow drag time, fast drag time,
     b_el, b_az)``: the line's own loads (:func:`_line_ground_load`, with its own mass and
     diameter) against its measured tension (``U_ANGLE_TENSION``; the model's ``lambda``
-    when missing); the time its drag needs to carry a crosswind motion of the kite down to
-    the ground, ``L^2 int c s (1 - s) ds / T`` (:func:`_line_loads`), for a motion along the
-    kite's crosswind velocity and across it; and that velocity's direction in
-    (elevation, azimuth x cos elevation), ``(1, 0)`` when the kite does not move
-    crosswind. [rad], [rad], [N], [s], [s], [-], [-]
+    when missing); the times its drag needs to carry a crosswind motion of the kite down
+    to the ground, ``L^2 int C s (1 - s) ds / T`` (:func:`_line_loads`), for the two
+    principal directions of the damping, the slower first; and that slower direction
+    ``(b_el, b_az)`` in (elevation, azimuth x cos elevation). [rad], [rad], [N], [s], [s],
+    [-], [-]
     """
     x0 = q[_IX0]
     x1 = q[_IX0 + 1]
@@ -828,7 +827,7 @@ def _line_turn_full(q, u, lam, p):
     w0, w1, shear = _profile(q, x2, p)
     length = _line_length(r, p)
     k = length / r  # the kite's velocity and acceleration scaled to the line's end
-    g0, g1, g2, damping, damping_across = _line_loads(
+    g0, g1, g2, d_ee, d_aa, d_ea = _line_loads(
         rx, ry, rz, length, k * q[_IV0], k * q[_IV0 + 1], k * q[_IV0 + 2], k * q[_IA0],
         k * q[_IA0 + 1], k * q[_IA0 + 2], w0, w1, shear, p[P_ANGLE_MU], p[P_ANGLE_DIAMETER],
         p, _veer(q, p))
@@ -851,26 +850,14 @@ def _line_turn_full(q, u, lam, p):
         d_az -= 2.0 * math.pi
     elif d_az < -math.pi:
         d_az += 2.0 * math.pi
-    # the kite's crosswind motion in (elevation, azimuth x cos elevation)
-    vr = q[_IV0] * rx + q[_IV0 + 1] * ry + q[_IV0 + 2] * rz
-    m0 = q[_IV0] - vr * rx
-    m1 = q[_IV0 + 1] - vr * ry
-    m2 = q[_IV0 + 2] - vr * rz
-    rho = math.sqrt(rx * rx + ry * ry)
-    b_el = 1.0
-    b_az = 0.0
-    if rho > 1e-9:
-        b_el = (-(rz * rx / rho) * m0 - (rz * ry / rho) * m1 + rho * m2)
-        b_az = (-(ry / rho) * m0 + (rx / rho) * m1)
-        nb = math.sqrt(b_el * b_el + b_az * b_az)
-        if nb > 1e-6:
-            b_el /= nb
-            b_az /= nb
-        else:
-            b_el = 1.0
-            b_az = 0.0
+    # the damping's principal directions (a symmetric 2 x 2): the slower along
+    # (cos phi, sin phi)
+    half = 0.5 * (d_ee + d_aa)
+    rad = math.sqrt(0.25 * (d_ee - d_aa) * (d_ee - d_aa) + d_ea * d_ea)
+    phi = 0.5 * math.atan2(2.0 * d_ea, d_ee - d_aa)
     scale = length * length / tension
-    return (d_el, d_az, tension, scale * damping, scale * damping_across, b_el, b_az)
+    return (d_el, d_az, tension, scale * (half + rad), scale * (half - rad), math.cos(phi),
+            math.sin(phi))
 
 
 @numba.njit(cache=True)

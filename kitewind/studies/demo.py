@@ -39,6 +39,7 @@ class DemoResult:
 
 def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0, seed: int = 0,
              fidelity: str = "rigid", setup: str = "ground", scenario: str = "shear",
+             wind_profile: str = "power",
              progress: ProgressCallback | None = None,
              stage: Callable[[str], None] | None = None,
              command_line: str | None = None) -> DemoResult:
@@ -58,6 +59,11 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
         Sensor setup of the estimate.
     scenario : str
         Simulation scenario (``steady``, ``step``, ``shear``, ``day`` or a YAML file).
+    wind_profile : {"power", "log", "none"}
+        The estimate's wind: a profile with shear and veer states (default, as the shear
+        scenario flies a sheared, veering wind and the report's first figure is the
+        profile), or ``"none"``, one wind for the tether sphere (the estimator's default;
+        docs/validation.md gives both on this flight).
     progress : callable, optional
         ``progress(done, total)`` over the four stages.
     stage : callable, optional
@@ -111,10 +117,12 @@ def run_demo(out_dir: str | Path = "kitewind-demo", *, duration: float = 1800.0,
             stage("estimate: the filter kernels are still compiling (first run only; begun "
                   "with the simulation)")
         wait_for_background()
-    result = estimate(sim.log, setup=setup, smooth=True, keep_filter=False)
+    result = estimate(sim.log, setup=setup, smooth=True, keep_filter=False,
+                      wind_profile=wind_profile)
     result.write(files["estimate"])
     timings["estimate"] = time.perf_counter() - t
-    tick(2, f"estimate: {setup} setup, filter + smoother -> {files['estimate'].name} "
+    wind = ("one wind" if wind_profile == "none" else f"wind profile ({wind_profile} law)")
+    tick(2, f"estimate: {setup} setup, {wind}, filter + smoother -> {files['estimate'].name} "
             f"({timings['estimate']:.0f} s)")
 
     t = time.perf_counter()

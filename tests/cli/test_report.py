@@ -166,12 +166,17 @@ def test_help_reads_like_the_readme() -> None:
     assert "--setup must be one of ground, airborne, gps, not 'lidar'" in bad.output
     bad = runner.invoke(app, ["demo", "--scenario", "storm"])
     assert bad.exit_code == 1 and "--scenario must be one of" in bad.output
+    bad = runner.invoke(app, ["demo", "--wind-profile", "linear"])
+    assert bad.exit_code == 1 and "--wind-profile must be one of" in bad.output
 
 
 def test_demo_prints_one_line_per_stage_and_an_honest_grade(monkeypatch, tmp_path: Path) -> None:  # noqa: ANN001
     import kitewind.studies.demo as demo
 
+    seen = {}
+
     def fake_run_demo(out, *, stage, **kwargs):  # noqa: ANN001, ANN202, ANN003
+        seen.update(kwargs)
         for line in ("simulate: 30 min", "estimate: ground", "report: x", "evaluate: y"):
             stage(line)
         files = {k: Path(out) / f"{k}.x" for k in ("html", "pdf")}
@@ -192,6 +197,7 @@ def test_demo_prints_one_line_per_stage_and_an_honest_grade(monkeypatch, tmp_pat
     assert "insufficient data for an RP18 grade (3 ten-minute windows, 18 needed)" in out.output
     assert "campaign" in out.output
     assert "speed bias -0.20 m/s" in out.output
+    assert seen["wind_profile"] == "power" and seen["setup"] == "ground"  # the defaults
 
 def test_lidar_format_choices_match_the_readers_registry():
     from kitewind.cli.report import LIDAR_FORMATS

@@ -62,6 +62,7 @@ def test_a_slow_stream_is_held_as_its_samples_and_reads_as_the_dense_one():
     t = T0 + np.arange(n) * 10 * MS
     slow = np.arange(20.0)
     slow[[3, 7]] = np.nan
+    slow[5] = np.inf  # kept as the dense path keeps it; not a sample for mask()
     log = FlightLog(streams={
         "tether": make_frame(t, {"tether_length": np.arange(float(n))}),
         "anemometer": make_frame(T0 + np.arange(20) * 1000 * MS + 3 * MS,
@@ -80,8 +81,11 @@ def test_a_slow_stream_is_held_as_its_samples_and_reads_as_the_dense_one():
     np.testing.assert_array_equal(tl.mask("ground_wind_speed"), np.isfinite(expected))
     gps = tl.values["gps_position_x"]
     assert gps[0] == 1.0 and gps[100] == 4.0 and np.isfinite(gps).sum() == 2  # nearest wins
+    assert wind[500] == np.inf and not tl.mask("ground_wind_speed")[500]
     with pytest.raises(ValueError):
         wind[0] = 1.0
+    with pytest.raises(TypeError):
+        tl.values.select("ground_wind_speed")  # one name, not a collection
     # select keeps the samples; discard lets a stream go
     sub = tl.select(["ground_wind_speed", "nope"])
     assert set(sub.values) == {"ground_wind_speed"} and sub.values.sparse("ground_wind_speed")

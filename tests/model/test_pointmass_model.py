@@ -650,11 +650,12 @@ def test_radial_speed_offset_adds_to_the_drum_speed_and_relaxes():
 def test_line_turn_state_relaxes_within_the_line_drag_time():
     # The `state` angle model's turn relaxes to the quasi-static one within 0.7 tau_d, tau_d
     # = L^2 int c(s) s (1 - s) ds / T the time the line's drag needs to carry a crosswind
-    # motion of the kite to the ground, c(s) the drag's change with the element's speed in
-    # the direction the line's shape moves. In still air, with the kite moving crosswind at
-    # v, the element at s meets -s v: along the motion c(s) = k (s v + s v) = 2 k s v, so
-    # the integral is k v / 6 (Gauss-Legendre of 5 points is exact for that cubic); across
-    # the motion c(s) = k s v, half of it.
+    # motion of the kite to the ground, c(s) the drag's change with the element's velocity
+    # (a tensor in the plane normal to the line), for each of its principal directions. In
+    # still air, with the kite moving crosswind at v (here in azimuth), the element at s
+    # meets -s v: along the motion c(s) = k (s v + s v) = 2 k s v, so the integral is
+    # k v / 6 (Gauss-Legendre of 5 points is exact for that cubic); across the motion (in
+    # elevation) c(s) = k s v, half of it; no cross term.
     from kitewind.model import pointmass as pm
     from kitewind.model import spec
 
@@ -664,15 +665,16 @@ def test_line_turn_state_relaxes_within_the_line_drag_time():
     r = (math.cos(el), 0.0, math.sin(el))
     args = (r[0], r[1], r[2], length, 0.0, v, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
             p[pm.P_ANGLE_MU], p[pm.P_ANGLE_DIAMETER], p)
-    *load, damping, across = pm._line_loads(*args)
+    *load, d_ee, d_aa, d_ea = pm._line_loads(*args)
     k = 0.5 * p[P_RHO] * p[pm.P_ANGLE_DIAMETER] * p[P_TETHER_CD]
-    assert damping == pytest.approx(k * v / 6.0, rel=1e-12)
-    assert across == pytest.approx(k * v / 12.0, rel=1e-12)
+    assert d_aa == pytest.approx(k * v / 6.0, rel=1e-12)
+    assert d_ee == pytest.approx(k * v / 12.0, rel=1e-12)
+    assert d_ea == pytest.approx(0.0, abs=1e-15)
     assert tuple(load) == pm._line_ground_load(*args)  # the same loads, to the bit
     # one step of fx moves the turn states towards the line's quasi-static turn by
     # 1 - exp(-dt / (0.7 tau)), tau from the propagated state and the measured tension: the
-    # azimuth's part (along the motion, here the azimuth) with the drag time along, the
-    # elevation's (across it) with the drag time across
+    # azimuth's part (along the motion, here the azimuth) with the slower drag time, the
+    # elevation's (across it) with the faster
     q = np.zeros(layout.n)
     q[:NX] = state_vector(length * np.array(r), np.array([0.0, v, 0.0]), np.array([0.0, 0.0]),
                           c_L=0.8, c_D=0.15, c_u=0.0)
@@ -682,21 +684,22 @@ def test_line_turn_state_relaxes_within_the_line_drag_time():
     d_el, d_az, t_used, tau_d = pm._line_turn(out, u, 0.0, p)
     *_, tau_x, b_el, b_az = pm._line_turn_full(out, u, 0.0, p)
     assert t_used == tension
-    assert abs(b_el) < 1e-3 and b_az == pytest.approx(1.0, abs=1e-6)  # moving in azimuth
+    assert abs(b_el) < 1e-3 and abs(b_az) == pytest.approx(1.0, abs=1e-6)  # the motion
     r_new = float(np.linalg.norm(out[IX]))
     line = pm._line_length(r_new, p)
     scale = line / r_new  # the kite's velocity and acceleration at the line's end
-    damping_new = pm._line_loads(*(out[IX] / r_new), line, *(out[IV] * scale),
-                                 *(out[IA] * scale), 0.0, 0.0, 0.0, p[pm.P_ANGLE_MU],
-                                 p[pm.P_ANGLE_DIAMETER], p)[3]
-    assert tau_d == pytest.approx(line**2 * damping_new / tension, rel=1e-12)
+    d_ee, d_aa, d_ea = pm._line_loads(*(out[IX] / r_new), line, *(out[IV] * scale),
+                                      *(out[IA] * scale), 0.0, 0.0, 0.0, p[pm.P_ANGLE_MU],
+                                      p[pm.P_ANGLE_DIAMETER], p)[3:]
+    slow = np.linalg.eigvalsh(np.array([[d_ee, d_ea], [d_ea, d_aa]]))[1]
+    assert tau_d == pytest.approx(line**2 * slow / tension, rel=1e-12)
     assert 0.05 < tau_d < 5.0
     assert tau_x == pytest.approx(0.5 * tau_d, rel=1e-9)  # still air: across is half
     g = 1.0 - math.exp(-dt / (pm.LINE_RELAXATION * tau_d))
     gx = 1.0 - math.exp(-dt / (pm.LINE_RELAXATION * tau_x))
     i = layout.index("elevation_turn")
     assert abs(d_el) > 1e-4 and abs(d_az) > 1e-4  # weight and drag turn the line
-    # the deviation (from zero turn) split along the motion b and across it, in
+    # the deviation (from zero turn) split along the slow direction b and across it, in
     # (elevation, azimuth x cos elevation); the step's gravity tilts b by 4e-4 rad
     ce = math.hypot(out[IX][0], out[IX][1]) / float(np.linalg.norm(out[IX]))
     dev = np.array([d_el, d_az * ce])
