@@ -33,7 +33,8 @@ SPARSE_SHARE = 0.25
 
 
 class _Samples(NamedTuple):
-    """A slow stream's samples that are not NaN: their ticks (increasing) and values."""
+    """A slow stream's samples as the clock places them (NaN left out): their ticks
+    (increasing) and values."""
 
     ticks: np.ndarray
     values: np.ndarray
