@@ -307,23 +307,25 @@ def test_ek30_logs_unchanged():
     """The EK30 three-line path gives the numbers it gave before the KCU topology existed
     (same seed, same log; values recorded from commit caa7305). The ground angles are the
     line's tangent at the drum exit since commit 2119e83 (before, the first element's
-    direction, 1 - 1/n of the sag): their values are from that commit; nothing else moved."""
+    direction, 1 - 1/n of the sag), and every value is from the commit in which each line's
+    first segment took the wind at its middle (2026-12-21; it had taken the mean of its
+    nodes' winds, none at the drum exit: 10 % too little drag moment on the line)."""
     from kitewind.simulation.api import simulate
 
     s = simulate("steady", fidelity="rigid", duration=15.0, seed=3)
     raw = s.raw
     assert s.log.metadata["tether_angle_source"] == "ground"
     expected = {
-        "position_x": [231.39422596421315, 219.0582006276072, 226.25392083076724,
-                       253.71676561605668],
-        "position_z": [99.72532197417024, 123.80659143986804, 98.09699557228464,
-                       85.90128333481952],
-        "tether_force": [1502.0650460564457, 1132.421995358808, 1609.5113364178221,
-                         1565.506013722806],
-        "tether_elevation": [0.3616043070193254, 0.43411633557514656, 0.3979602322878675,
-                             0.2698234098176327],
-        "airspeed": [14.485590696313222, 12.578263319706327, 15.349056097337312,
-                     14.613962786973511],
+        "position_x": [231.3913783310126, 219.06169643808516, 226.24860580593747,
+                       253.7126254077777],
+        "position_z": [99.7318475635719, 123.79588931599872, 98.0958960548256,
+                       85.90404154658013],
+        "tether_force": [1501.8804768013947, 1132.045132411229, 1609.5351338999135,
+                         1565.3888011481254],
+        "tether_elevation": [0.36113103494178284, 0.43305105913706615, 0.39757977955976437,
+                             0.26952456412678066],
+        "airspeed": [14.48490342793509, 12.576413882807593, 15.348829934026242,
+                     14.613524746192507],
     }
     # 1e-6: a code change to the EK30 path moves these by far more; the last bits are not
     # this test's subject and drift with the installed numerical libraries (numpy 2.4.6,
@@ -335,12 +337,12 @@ def test_ek30_logs_unchanged():
     assert list(tether.columns) == ["tether_length", "tether_reelout_speed", "tether_force",
                                     "tether_elevation", "tether_azimuth", "tether_force_main"]
     assert "kite_distance" not in s.log["gps"]
-    assert float(tether["tether_force"].sum()) == pytest.approx(2085944.4541567778, rel=1e-6)
-    assert float(tether["tether_elevation"].sum()) == pytest.approx(566.7033639145709,
+    assert float(tether["tether_force"].sum()) == pytest.approx(2085625.6517702504, rel=1e-6)
+    assert float(tether["tether_elevation"].sum()) == pytest.approx(565.6866194484107,
                                                                     rel=1e-6)
-    assert float(s.log["gps"]["gps_position_x"].sum()) == pytest.approx(34622.606442277945,
+    assert float(s.log["gps"]["gps_position_x"].sum()) == pytest.approx(34622.490928192296,
                                                                         rel=1e-6)
-    assert float(s.log["airspeed"]["airspeed"].sum()) == pytest.approx(20820.46569958944,
+    assert float(s.log["airspeed"]["airspeed"].sum()) == pytest.approx(20819.035229728666,
                                                                        rel=1e-6)
 
 

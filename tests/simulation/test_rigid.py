@@ -194,6 +194,56 @@ def test_sag_matches_catenary_and_grows_as_tension_falls(tension):
     assert float(np.mean(sensed)) == pytest.approx(expected / (1 - 1 / sim.n), rel=0.05)
 
 
+@pytest.mark.parametrize(("elevation", "tension"), [(70.0, 600.0), (50.0, 1500.0)])
+def test_drag_sag_in_a_sheared_wind_matches_the_line_model(elevation, tension):
+    """Kite held fixed in a steady power-law wind (alpha = 1/7), main drum at constant
+    tension: the ground sensor's turn from the chord, almost all of it the line's drag
+    (9.6 deg at 70 deg elevation and 600 N), is the estimator's quasi-static line turn to
+    3 %. The first segment's drag must see the wind at its middle: with the mean of its
+    nodes' winds (none at the drum exit) the simulated turn was 6-9 % smaller."""
+    from kitewind.model import pointmass as pm
+    from kitewind.model import spec
+    from kitewind.simulation.rigid.simulator import _ground_tangent
+
+    wind = WindField(speed=11.0, direction=math.radians(270.0), x_axis_azimuth=math.pi / 2,
+                     turbulence_intensity=0.0, shear="power", shear_exponent=1 / 7)
+    sim = RigidSimulator(wind, start_length=300.0, controller=ControllerConfig(
+        elevation=math.radians(elevation - 4.0)))  # the start is 4 deg above it
+    P = sim.P
+    P[d.P_FIXKITE] = 1.0
+    P[d.P_AERO] = 0.0
+    P[d.P_MODE] = 0
+    P[d.P_TMIN] = tension
+    P[d.P_TMAX] = tension
+    P[d.P_CMODE] = 2
+    sim.y[3:6] = 0.0  # the fixed kite at rest (the start is flying crosswind)
+    sim.y[10:13] = 0.0
+    sim.advance(3000)
+    turns, tensions = [], []
+    for _ in range(50):
+        sim.advance(5)
+        end = sim.line_positions()[0][-1]
+        tangent = _ground_tangent(sim.y, d.node_index(sim.n, 0, 1), d.node_index(sim.n, 0, 2))
+        turns.append(math.atan2(tangent[2], math.hypot(tangent[0], tangent[1]))
+                     - math.atan2(end[2], math.hypot(end[0], end[1])))
+        tensions.append(sim.diag[d.D_T0])
+    assert math.degrees(math.asin(end[2] / np.linalg.norm(end))) == pytest.approx(
+        elevation, abs=1.0)
+    layout = spec.Layout(())
+    p = pm.pack_parameters(sim.config.system, layout=layout, angle_model="line")
+    pm.set_line_shear(p, 1 / 7)
+    q = np.zeros(spec.N_CORE)
+    q[pm.IX] = end
+    q[pm.IW] = wind.mean_velocity(0.0, end[2])[0][:2]
+    q[pm.ICL], q[pm.ICD] = 0.8, 0.2
+    u = pm.input_vector(length=float(np.linalg.norm(end)))
+    u[pm.U_ANGLE_TENSION] = float(np.mean(tensions))
+    model = pm._line_turn_full(q, u, u[pm.U_ANGLE_TENSION], p)[0]
+    weight_only = P[d.P_LINE + d.L_MU] * 9.81 * np.linalg.norm(end) / (2 * tension)
+    assert abs(float(np.mean(turns))) > 3 * weight_only  # the drag's sag, not the weight's
+    assert float(np.mean(turns)) == pytest.approx(model, rel=0.03)
+
+
 def test_aero_table_symmetric_in_sideslip_and_steering():
     tab = default_aero_table()
     rng = np.random.default_rng(0)

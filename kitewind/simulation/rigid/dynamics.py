@@ -145,7 +145,8 @@ def rotation(q):
 def rhs(y, wind, P, attach, exits, a0, da, b0, db, tab, ctrl, damp, dy, diag):
     """Time derivative ``dy`` of state ``y``; fills ``diag`` (see ``D_*``).
 
-    ``wind`` (1 + 3(n-1), 3) holds the wind at the kite and at every free node.
+    ``wind`` (1 + 3 n, 3) holds the wind at the kite, at every free node and at the middle of
+    each line's first segment (:func:`_wind_at_nodes`).
     """
     n = int(P[P_N])
     R = np.empty((3, 3))
@@ -206,9 +207,12 @@ def rhs(y, wind, P, attach, exits, a0, da, b0, db, tab, ctrl, damp, dy, diag):
                 u0 = 0.0
                 v0 = 0.0
                 w0 = 0.0
-                wx0 = 0.0
-                wy0 = 0.0
-                wz0 = 0.0
+                # the first segment's wind is the wind at its midpoint, counted twice below
+                # (see _wind_at_nodes)
+                im = 1 + 3 * (n - 1) + j
+                wx0 = wind[im, 0]
+                wy0 = wind[im, 1]
+                wz0 = wind[im, 2]
             else:
                 o = node_index(n, j, s)
                 x0 = y[o]
@@ -243,6 +247,10 @@ def rhs(y, wind, P, attach, exits, a0, da, b0, db, tab, ctrl, damp, dy, diag):
                 wx1 = wind[iw, 0]
                 wy1 = wind[iw, 1]
                 wz1 = wind[iw, 2]
+            if s == 0:
+                wx1 = wx0
+                wy1 = wy0
+                wz1 = wz0
             dx = x1 - x0
             dyy = y1 - y0
             dz = z1 - z0
@@ -466,7 +474,16 @@ def wing_dynamics(y, vb, om, vg, R, wind, fg, mb, mk, P, a0, da, b0, db, tab, ct
 
 
 @numba.njit(cache=True)
-def _wind_at_nodes(t, y, n, wind, wargs):
+def _wind_at_nodes(t, y, n, wind, wargs, exits):
+    """The wind at the kite (row 0), at each line's free nodes, and at the midpoint of each
+    line's first segment (rows ``1 + 3 (n - 1) + j``).
+
+    A segment's drag sees the mean of its two nodes' winds, but the node at the drum exit
+    has none (a sheared wind vanishes at the ground), so the first segment would see half
+    of its upper node's wind where the wind at its middle is ``(1/2)^alpha`` of it: with 8
+    segments and alpha = 1/7 that took 10 % off the line's drag moment about the kite
+    (the ground angle's sag), against 0.8 % with the midpoint's wind.
+    """
     wx, wy, wz = velocity_kernel(t, y[0], y[1], y[2], *wargs)
     wind[0, 0] = wx
     wind[0, 1] = wy
@@ -479,6 +496,17 @@ def _wind_at_nodes(t, y, n, wind, wargs):
             wind[iw, 0] = wx
             wind[iw, 1] = wy
             wind[iw, 2] = wz
+        if n > 1:
+            o = node_index(n, j, 1)
+            px, py, pz = y[o], y[o + 1], y[o + 2]
+        else:
+            px, py, pz = y[0], y[1], y[2]
+        im = 1 + 3 * (n - 1) + j
+        wx, wy, wz = velocity_kernel(t, 0.5 * (exits[j, 0] + px), 0.5 * (exits[j, 1] + py),
+                                     0.5 * (exits[j, 2] + pz), *wargs)
+        wind[im, 0] = wx
+        wind[im, 1] = wy
+        wind[im, 2] = wz
 
 
 @numba.njit(cache=True)
@@ -496,9 +524,9 @@ def integrate(y, t, dt, steps, P, attach, exits, a0, da, b0, db, tab, ctrl, damp
     k3 = np.empty(m)
     k4 = np.empty(m)
     tmp = np.empty(m)
-    wind = np.empty((1 + 3 * (n - 1), 3))
+    wind = np.empty((1 + 3 * (n - 1) + 3, 3))
     for _ in range(steps):
-        _wind_at_nodes(t + 0.5 * dt, y, n, wind, wargs)
+        _wind_at_nodes(t + 0.5 * dt, y, n, wind, wargs, exits)
         rhs(y, wind, P, attach, exits, a0, da, b0, db, tab, ctrl, damp, k1, diag)
         for i in range(m):
             tmp[i] = y[i] + 0.5 * dt * k1[i]
@@ -516,7 +544,7 @@ def integrate(y, t, dt, steps, P, attach, exits, a0, da, b0, db, tab, ctrl, damp
             y[i] /= qn
         t += dt
     # diagnostics at the end state
-    _wind_at_nodes(t, y, n, wind, wargs)
+    _wind_at_nodes(t, y, n, wind, wargs, exits)
     rhs(y, wind, P, attach, exits, a0, da, b0, db, tab, ctrl, damp, k1, diag)
     return t
 

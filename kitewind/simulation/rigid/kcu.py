@@ -140,9 +140,10 @@ def kcu_rhs(y, wind, P, attach, a0, da, b0, db, tab, ctrl, damp, dy, diag):
     """Time derivative ``dy`` of state ``y``; fills ``diag`` (``D_*`` of :mod:`.dynamics`
     for line 0, plus ``D_BRIDLE``, ``D_KCU_ACC``, ``D_KCU_VA``).
 
-    ``wind`` (n + 1, 3): the wind at the wing (row 0), at the free nodes (rows 1 .. n-1)
-    and at the KCU (row n). ``attach`` (3, 3): body-axis attachment points of the front,
-    left and right bridle lines.
+    ``wind`` (n + 2, 3): the wind at the wing (row 0), at the free nodes (rows 1 .. n-1),
+    at the KCU (row n) and at the middle of the line's first segment (row n + 1).
+    ``attach`` (3, 3): body-axis attachment points of the front, left and right bridle
+    lines.
     """
     n = int(P[P_N])
     R = np.empty((3, 3))
@@ -183,9 +184,10 @@ def kcu_rhs(y, wind, P, attach, a0, da, b0, db, tab, ctrl, damp, dy, diag):
             u0 = 0.0
             v0 = 0.0
             w0 = 0.0
-            wx0 = 0.0
-            wy0 = 0.0
-            wz0 = 0.0
+            # the first segment's wind is the wind at its midpoint (see _kcu_wind)
+            wx0 = wind[n + 1, 0]
+            wy0 = wind[n + 1, 1]
+            wz0 = wind[n + 1, 2]
         else:
             o = kcu_node_index(n, s)
             x0 = y[o]
@@ -204,9 +206,14 @@ def kcu_rhs(y, wind, P, attach, a0, da, b0, db, tab, ctrl, damp, dy, diag):
         u1 = y[o + 3]
         v1 = y[o + 4]
         w1 = y[o + 5]
-        wx1 = wind[s + 1, 0]
-        wy1 = wind[s + 1, 1]
-        wz1 = wind[s + 1, 2]
+        if s == 0:
+            wx1 = wx0
+            wy1 = wy0
+            wz1 = wz0
+        else:
+            wx1 = wind[s + 1, 0]
+            wy1 = wind[s + 1, 1]
+            wz1 = wind[s + 1, 2]
         dx = x1 - x0
         dyy = y1 - y0
         dz = z1 - z0
@@ -371,6 +378,10 @@ def kcu_rhs(y, wind, P, attach, a0, da, b0, db, tab, ctrl, damp, dy, diag):
 
 @numba.njit(cache=True)
 def _kcu_wind(t, y, n, wind, wargs):
+    """The wind at the wing (row 0), the line's free nodes (1 .. n-1), the KCU (n) and the
+    middle of the line's first segment (n + 1: the drum exit has no wind in a sheared
+    field, so the mean of its two nodes' winds would halve that segment's; see
+    :func:`kitewind.simulation.rigid.dynamics._wind_at_nodes`)."""
     wx, wy, wz = velocity_kernel(t, y[0], y[1], y[2], *wargs)
     wind[0, 0] = wx
     wind[0, 1] = wy
@@ -381,6 +392,11 @@ def _kcu_wind(t, y, n, wind, wargs):
         wind[i, 0] = wx
         wind[i, 1] = wy
         wind[i, 2] = wz
+    o = kcu_index(n) if n == 1 else kcu_node_index(n, 1)
+    wx, wy, wz = velocity_kernel(t, 0.5 * y[o], 0.5 * y[o + 1], 0.5 * y[o + 2], *wargs)
+    wind[n + 1, 0] = wx
+    wind[n + 1, 1] = wy
+    wind[n + 1, 2] = wz
 
 
 @numba.njit(cache=True)
@@ -396,7 +412,7 @@ def kcu_integrate(y, t, dt, steps, P, attach, a0, da, b0, db, tab, ctrl, damp, w
     k3 = np.empty(m)
     k4 = np.empty(m)
     tmp = np.empty(m)
-    wind = np.empty((n + 1, 3))
+    wind = np.empty((n + 2, 3))
     for _ in range(steps):
         _kcu_wind(t + 0.5 * dt, y, n, wind, wargs)
         kcu_rhs(y, wind, P, attach, a0, da, b0, db, tab, ctrl, damp, k1, diag)
