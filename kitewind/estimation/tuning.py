@@ -73,19 +73,20 @@ DEFAULT_PROCESS_NOISE: dict[str, float] = {
     "c_L": 3e-3,  # [-]
     "c_D": 3e-4,  # [-]
     "c_u": 5e-5,  # [rad]
-    # shape of the wind profile: steady over a cycle, free over an hour
-    "shear_exponent": 2e-5,  # [-]: 0.12 per hour at 100 Hz
-    "veer": 2e-8,  # [rad/m]: 7 deg/100 m per hour
-    "airspeed_scale": 2e-6,  # [-]: 0.012 per hour
+    # shape of the wind profile: steady over a cycle and over a flight (a random walk's
+    # spread after N steps is sqrt(N) times its per-step value: 600 x in an hour at 100 Hz)
+    "shear_exponent": 2e-5,  # [-]: 0.012 per hour at 100 Hz
+    "veer": 2e-8,  # [rad/m]: 0.07 deg/100 m per hour
+    "airspeed_scale": 2e-6,  # [-]: 0.0012 per hour
     # the depowered coefficients, as slow as the powered ones
     "c_L_depower": 3e-3,  # [-]
     "c_D_depower": 3e-4,  # [-]
     # what the quasi-static line misses (its dynamics, the drag coefficient): 0.3 deg per
     # square-root second
     "line_turn": 5e-4,  # [rad]
-    # the kite's trim: steady over a flight, a few per cent per hour
-    "steering_offset": 5e-6,  # [-]: 0.03 per hour
-    "gravity_roll": 2e-5,  # [-]: 0.12 per hour
+    # the kite's trim: steady over a flight
+    "steering_offset": 5e-6,  # [-]: 0.003 per hour
+    "gravity_roll": 2e-5,  # [-]: 0.012 per hour
     # the wing's radial speed about the drum's: 0.5 m/s stationary over its 2-s time
     # (sigma sqrt(2 dt / tau) per step)
     "radial_speed_offset": 0.05,  # [m/s]
