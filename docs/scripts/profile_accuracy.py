@@ -54,7 +54,7 @@ def _mean_profile(truth, alpha: float, veer: float, z_ref: float = 100.0):
 
 
 def run(fidelity: str, setups: list[str], alpha: float, veer: float, duration: float,
-        seed: int) -> list[dict]:
+        seed: int, options: dict | None = None) -> list[dict]:
     sim = simulate("steady", fidelity=fidelity, duration=duration, seed=seed, wind_speed=8.0,
                    shear_exponent=alpha, veer=math.radians(veer) / 100.0, lidar=True)
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,7 +64,7 @@ def run(fidelity: str, setups: list[str], alpha: float, veer: float, duration: f
     speed_at, direction_at = _mean_profile(sim.truth, alpha, veer)
     rows = []
     for setup in setups:
-        res = estimate(sim.log, setup=setup, wind_profile="power")
+        res = estimate(sim.log, setup=setup, **{"wind_profile": "power", **(options or {})})
         frame = res.to_frame()
         prof = profile_windows(frame, res.summary, heights=list(lidar.heights))
         speed_err, dir_err, inside_s, inside_d, per_height = [], [], [], [], {}
@@ -144,6 +144,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--seeds", type=int, default=None,
                         help="fly seeds 0 ... N-1 and pool the coverage (overrides --seed)")
+    parser.add_argument("--options", default="{}", help="estimator options as JSON")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     warnings.simplefilter("ignore")
@@ -151,7 +152,8 @@ def main() -> None:
     rows = []
     for fid in args.fidelity:
         for seed in seeds:
-            rows += run(fid, args.setups, args.alpha, args.veer, args.duration, seed)
+            rows += run(fid, args.setups, args.alpha, args.veer, args.duration, seed,
+                        json.loads(args.options))
     summary = pooled(rows)
     if args.json:
         Path(args.json).write_text(json.dumps({"flights": rows, "pooled": summary}, indent=1))

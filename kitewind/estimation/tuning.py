@@ -73,9 +73,11 @@ DEFAULT_PROCESS_NOISE: dict[str, float] = {
     "c_L": 3e-3,  # [-]
     "c_D": 3e-4,  # [-]
     "c_u": 5e-5,  # [rad]
-    # shape of the wind profile: steady over a cycle and over a flight (a random walk's
-    # spread after N steps is sqrt(N) times its per-step value: 600 x in an hour at 100 Hz)
-    "shear_exponent": 2e-5,  # [-]: 0.012 per hour at 100 Hz
+    # shape of the wind profile (a random walk's spread after N steps is sqrt(N) times its
+    # per-step value: 600 x in an hour at 100 Hz): the shear exponent steady over a cycle
+    # (0.02 in two minutes) and free over an hour (docs/validation.md, the profile section);
+    # the veer held over a flight
+    "shear_exponent": 2e-4,  # [-]: 0.12 per hour at 100 Hz
     "veer": 2e-8,  # [rad/m]: 0.07 deg/100 m per hour
     "airspeed_scale": 2e-6,  # [-]: 0.0012 per hour
     # the depowered coefficients, as slow as the powered ones
