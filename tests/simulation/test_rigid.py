@@ -200,7 +200,7 @@ def test_drag_sag_in_a_sheared_wind_matches_the_line_model(elevation, tension):
     tension: the ground sensor's turn from the chord, almost all of it the line's drag
     (9.6 deg at 70 deg elevation and 600 N), is the estimator's quasi-static line turn to
     3 %. The first segment's drag must see the wind at its middle: with the mean of its
-    nodes' winds (none at the drum exit) the simulated turn was 6-9 % smaller."""
+    nodes' winds (none at the drum exit) the simulated turn was 7-9 % smaller."""
     from kitewind.model import pointmass as pm
     from kitewind.model import spec
     from kitewind.simulation.rigid.simulator import _ground_tangent

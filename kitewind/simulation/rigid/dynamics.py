@@ -482,7 +482,9 @@ def _wind_at_nodes(t, y, n, wind, wargs, exits):
     has none (a sheared wind vanishes at the ground), so the first segment would see half
     of its upper node's wind where the wind at its middle is ``(1/2)^alpha`` of it: with 8
     segments and alpha = 1/7 that took 10 % off the line's drag moment about the kite
-    (the ground angle's sag), against 0.8 % with the midpoint's wind.
+    (the ground angle's sag), against 0.8 % with the midpoint's wind. (With one segment
+    per line the midpoint is taken to the kite's centre, not to the line's attachment
+    point: a few metres on a line of hundreds.)
     """
     wx, wy, wz = velocity_kernel(t, y[0], y[1], y[2], *wargs)
     wind[0, 0] = wx
