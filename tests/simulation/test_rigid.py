@@ -150,6 +150,18 @@ def test_material_damping_dissipates_energy():
     assert sim.energy() < e0 * 0.999
 
 
+def _hold_at_tension(sim: RigidSimulator, tension: float) -> None:
+    """Kite fixed, its aerodynamics off, the main drum at a constant tension, the control
+    drums held."""
+    P = sim.P
+    P[d.P_FIXKITE] = 1.0
+    P[d.P_AERO] = 0.0
+    P[d.P_MODE] = 0
+    P[d.P_TMIN] = tension
+    P[d.P_TMAX] = tension
+    P[d.P_CMODE] = 2
+
+
 @pytest.mark.parametrize("tension", [300.0, 1000.0, 3000.0])
 def test_sag_matches_catenary_and_grows_as_tension_falls(tension):
     """Kite held fixed in still air, main drum at constant tension: the angle between the
@@ -161,13 +173,8 @@ def test_sag_matches_catenary_and_grows_as_tension_falls(tension):
 
     wind = WindField(speed=0.0, turbulence_intensity=0.0)
     sim = RigidSimulator(wind, start_length=200.0)
+    _hold_at_tension(sim, tension)
     P = sim.P
-    P[d.P_FIXKITE] = 1.0
-    P[d.P_AERO] = 0.0
-    P[d.P_MODE] = 0
-    P[d.P_TMIN] = tension
-    P[d.P_TMAX] = tension
-    P[d.P_CMODE] = 2
     sim.advance(2000)
     angles, sensed = [], []
     for _ in range(200):
@@ -209,13 +216,8 @@ def test_drag_sag_in_a_sheared_wind_matches_the_line_model(elevation, tension):
                      turbulence_intensity=0.0, shear="power", shear_exponent=1 / 7)
     sim = RigidSimulator(wind, start_length=300.0, controller=ControllerConfig(
         elevation=math.radians(elevation - 4.0)))  # the start is 4 deg above it
+    _hold_at_tension(sim, tension)
     P = sim.P
-    P[d.P_FIXKITE] = 1.0
-    P[d.P_AERO] = 0.0
-    P[d.P_MODE] = 0
-    P[d.P_TMIN] = tension
-    P[d.P_TMAX] = tension
-    P[d.P_CMODE] = 2
     sim.y[3:6] = 0.0  # the fixed kite at rest (the start is flying crosswind)
     sim.y[10:13] = 0.0
     sim.advance(3000)
