@@ -75,7 +75,9 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
     """A ``progress(done, total)`` callback drawing a bar on stderr.
 
     The bar is drawn only when stderr is a terminal and ``enabled``; otherwise the callback
-    does nothing, so logs and CI output stay clean.
+    does nothing, so logs and CI output stay clean. A ``done`` below the last one starts a
+    new run (``kitewind estimate --line-shear anemometer`` estimates up to three times): the
+    bar is closed and a new one drawn.
     """
     if not enabled or not sys.stderr.isatty():
         yield lambda done, total: None
@@ -83,6 +85,9 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
     state: dict[str, Any] = {"bar": None, "done": 0}
 
     def update(done: int, total: int) -> None:
+        if state["bar"] is not None and done < state["done"]:
+            state["bar"].__exit__(None, None, None)
+            state["bar"], state["done"] = None, 0
         if state["bar"] is None:
             state["bar"] = typer.progressbar(length=max(total, 1), label=label, file=sys.stderr)
             state["bar"].__enter__()

@@ -74,6 +74,14 @@ def command(
         help="Subtract the GPS velocity's constant offset from the GPS track where it is "
              "significant (gps setup; the summary reports it either way; "
              "docs/validation.md).")] = True,
+    line_shear: Annotated[str | None, typer.Option(
+        "--line-shear", metavar="ALPHA|anemometer",
+        help="One-wind model: the power-law exponent of the wind along the line below the "
+             "kite (default 1/7), or 'anemometer' to fit it from the ground anemometer and "
+             "the estimate's wind, estimating again until it settles (up to three "
+             "estimates, each with its own progress bar). A line seen at a ground angle "
+             "sensor turns with its drag, so there it moves the wind (docs/validation.md, "
+             "item 15).")] = None,
     force_model_error: Annotated[float | None, typer.Option(
         "--force-model-error", metavar="K", min=0.0,
         help="What the model misses of the ground force, as a share of the weight the line "
@@ -96,6 +104,13 @@ def command(
     check_choice("--winch-mode", winch_mode, ("auto", "torque", "reel-speed"))
     check_choice("--wind-profile", wind_profile, ("none", "power", "log"))
     check_choice("--angle-model", angle_model, ("chord", "auto", "state", "line"))
+    line_shear_value: float | str | None = line_shear
+    if line_shear is not None and line_shear != "anemometer":
+        try:
+            line_shear_value = float(line_shear)
+        except ValueError:
+            raise ConfigurationError(f"--line-shear must be an exponent or 'anemometer', "
+                                     f"got {line_shear!r}") from None
     if tuning is not None and not tuning.exists():
         raise ConfigurationError(f"{tuning}: no such tuning file")
     if output.suffix.lower() not in (".parquet", ".csv"):
@@ -134,6 +149,7 @@ def command(
                                airspeed_scale=None if airspeed_scale else False,
                                gravity_roll=None if gravity_roll else False,
                                force_model_error=force_model_error,
+                               line_shear=line_shear_value,
                                gps_velocity_bias=gps_velocity_bias,
                                keep_filter=False,  # only the smoothed table is written
                                # a long log's states wait for the writer in a file there
@@ -151,6 +167,8 @@ def command(
         "runtime_s": round(s["runtime_s"], 2),
         "state_layout": s["state_layout"][14:],
         "wind_profile": s["wind_profile"],
+        **({"line_shear": {k: s["line_shear"][k] for k in ("exponent", "from")}}
+           if line_shear is not None else {}),
         **({"gps_velocity_bias": s["gps_velocity_bias"]}
            if s.get("gps_velocity_bias") is not None else {}),
     }, indent=2))

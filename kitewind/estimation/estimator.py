@@ -148,6 +148,18 @@ class EstimatorOptions:
     airspeed_scale : bool or None
         Estimate a pitot scale factor (reading over true airspeed) when the setup uses the
         pitot; None: whenever it does.
+    line_shear : float, "anemometer" or None
+        The power-law exponent of the wind along the line below the kite in the one-wind
+        model (``wind_profile="none"``; with a profile the line follows its exponent): the
+        wind at the fraction ``s`` of the line is ``s**line_shear`` times the wind at the
+        kite, and the line's drag follows it. None (default): 1/7. A number: that exponent
+        (a site's shear from a met mast or lidar). ``"anemometer"``: estimated with 1/7,
+        then again with the exponent of the power law through the ground anemometer's mean
+        and the estimate's mean wind at the kite's height, until it settles (at most three
+        estimates; without an anemometer the default stays, and the summary says so;
+        :func:`anemometer_line_shear`). A line seen at
+        a ground angle sensor turns with its drag, so there this assumption moves the
+        wind: 0.5-0.7 m/s per 0.14 of exponent on the rigid-body EK30 (docs/validation.md).
     depower_states : bool or None
         When the log has a depower input, estimate the change of c_L and c_D from powered to
         fully depowered as two more states, so that the coefficients follow the depower
@@ -209,6 +221,7 @@ class EstimatorOptions:
     angle_model_frozen: bool = True
     line_passes: int = 2
     wind_profile: str = "none"
+    line_shear: float | str | None = None
     reference_height: float | None = None
     roughness_length: float = 0.03
     veer: bool = True
@@ -230,6 +243,116 @@ class EstimatorOptions:
 #: model error"): the model's miss of the ground force, as a share of the weight the line
 #: carries (kite, control unit, line).
 FORCE_MODEL_ERROR_WITH_PITOT = 1.0
+
+#: The one-wind model's shear of the wind along the line below the kite (``line_shear``).
+DEFAULT_LINE_SHEAR = 1.0 / 7.0
+#: The range an exponent fitted from the ground anemometer is clipped to.
+LINE_SHEAR_RANGE = (0.0, 0.5)
+#: ``line_shear="anemometer"`` estimates again until the fitted exponent moves by less
+#: than this, with at most this many estimates in all.
+LINE_SHEAR_TOLERANCE = 0.01
+LINE_SHEAR_ESTIMATES = 3
+
+
+def _line_shear(opts: EstimatorOptions) -> tuple[float | str, str]:
+    """The line's shear exponent (or ``"anemometer"``) and where it comes from."""
+    value = opts.line_shear
+    if value is None:
+        return DEFAULT_LINE_SHEAR, "default (1/7)"
+    if opts.wind_profile != "none":
+        raise ConfigurationError(
+            "line_shear is the one-wind model's: with a wind profile the line follows the "
+            "profile's exponent (leave line_shear unset)")
+    if isinstance(value, str):
+        if value != "anemometer":
+            raise ConfigurationError(
+                f"line_shear must be an exponent or 'anemometer', got {value!r}")
+        return value, "ground anemometer"
+    try:
+        exponent = float(value)
+    except (TypeError, ValueError):
+        raise ConfigurationError(
+            f"line_shear must be an exponent or 'anemometer', got {value!r}") from None
+    if not (math.isfinite(exponent) and 0.0 <= exponent <= 1.0):
+        raise ConfigurationError(f"line_shear must lie in [0, 1], got {value!r}")
+    return exponent, "given"
+
+
+def anemometer_line_shear(result: EstimateResult) -> dict | None:
+    """The power law through the ground anemometer and an estimate's wind at the kite.
+
+    ``alpha = ln(W / w_a) / ln(z / z_a)``, with ``W`` the mean wind speed of the converged
+    samples, ``z`` their geometric-mean height, ``w_a`` the anemometer's mean over the flying
+    part (``result.summary["anemometer"]``) and ``z_a`` its height; clipped to
+    :data:`LINE_SHEAR_RANGE`. None when the log has no anemometer or nothing converged above
+    it.
+    """
+    anemometer = result.summary.get("anemometer")
+    if not anemometer or not anemometer.get("mean_speed", 0.0) > 0.0:
+        return None
+    names = list(result.state_names)
+    iw, iz = names.index("wind_x"), names.index("position_z")
+    ok = np.flatnonzero(np.asarray(result.converged, bool))
+    if ok.size == 0:
+        return None
+    # the three columns first: a long log's states may be a float32 file of many rows
+    rows = np.asarray(result.mean[:, [iw, iw + 1, iz]], dtype=float)[ok]
+    z_a = float(anemometer["height_m"])
+    good = np.isfinite(rows).all(axis=1) & (rows[:, 2] > 2.0 * z_a)
+    if not good.any():
+        return None
+    speed = float(np.mean(np.hypot(rows[good, 0], rows[good, 1])))
+    height = float(np.exp(np.mean(np.log(rows[good, 2]))))
+    raw = math.log(speed / anemometer["mean_speed"]) / math.log(height / z_a)
+    lo, hi = LINE_SHEAR_RANGE
+    return {"exponent": float(min(max(raw, lo), hi)), "fitted_exponent": raw,
+            "kite_wind_speed": speed, "kite_height_m": height,
+            "anemometer_speed": float(anemometer["mean_speed"]), "anemometer_height_m": z_a}
+
+
+def _estimate_line_shear_from_anemometer(log: FlightLog, *, system: System | None,
+                                         progress: ProgressCallback | None,
+                                         opts: EstimatorOptions) -> EstimateResult:
+    """``line_shear="anemometer"``: estimate with 1/7, fit the exponent, estimate again.
+
+    The fit rests on the estimate's wind, which the assumed exponent moves, so it is
+    repeated until the exponent changes by less than :data:`LINE_SHEAR_TOLERANCE`, at most
+    :data:`LINE_SHEAR_ESTIMATES` estimates in all (a step takes about 85 % of the difference
+    off on the rigid-body EK30 in a uniform wind: 1/7 -> 0.02-0.03).
+    When the first fit is within the tolerance of 1/7 the first estimate is the result.
+    """
+    exponent = DEFAULT_LINE_SHEAR
+    result = estimate(log, system=system, progress=progress,
+                      options=replace(opts, line_shear=None))
+    runtime = result.summary["runtime_s"]
+    tried = []
+    while True:
+        fit = anemometer_line_shear(result)
+        if fit is None:
+            break
+        tried.append({"exponent": exponent, "fitted": fit["exponent"],
+                      "mean_nis_per_dof": result.summary["mean_nis_per_dof"],
+                      "converged_share": result.summary["converged_share"]})
+        if (abs(fit["exponent"] - exponent) < LINE_SHEAR_TOLERANCE
+                or len(tried) >= LINE_SHEAR_ESTIMATES):
+            break
+        exponent = fit["exponent"]
+        result = estimate(log, system=system, progress=progress,
+                          options=replace(opts, line_shear=exponent))
+        runtime += result.summary["runtime_s"]
+    if fit is None and not tried:
+        result.summary["line_shear"] = {
+            "exponent": DEFAULT_LINE_SHEAR,
+            "from": "default (1/7): no ground anemometer reading, or nothing converged"}
+    else:
+        last = fit if fit is not None else {}
+        result.summary["line_shear"] = {
+            "from": "ground anemometer: the power law through its mean and the estimate's "
+                    "mean wind at the kite",
+            **last, "exponent": exponent, "estimates": tried}
+    result.summary["runtime_s"] = runtime
+    result.summary["options"]["line_shear"] = "anemometer"
+    return result
 
 
 def _radial_speed_offset(opts: EstimatorOptions, used: tuple[str, ...], mode: str,
@@ -297,6 +420,10 @@ def estimate(log: FlightLog, *, system: System | None = None,
         raise ConfigurationError(str(exc)) from None
     if opts.scratch_folder is not None and not Path(opts.scratch_folder).is_dir():
         raise ConfigurationError(f"scratch_folder {opts.scratch_folder}: no such folder")
+    line_shear, line_shear_from = _line_shear(opts)
+    if line_shear == "anemometer":
+        return _estimate_line_shear_from_anemometer(log, system=system, progress=progress,
+                                                    opts=opts)
     system = system or log.system
     site, source, log_format = log.site, log.source, log.format
     tuning = _resolve_tuning(opts.tuning, system)
@@ -339,6 +466,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
                      line_states=angle_model == "state",
                      radial=_radial_speed_offset(opts, selection.used, mode, system))
     profile = _profile_settings(opts, timeline, seg)
+    anemometer = _anemometer_mean(timeline, seg, site.anemometer_height)
     # from here on only the filter problem and the start-up read the timeline: let go of
     # the streams they do not (a ground setup's GPS, pitot and accelerometer; 275 MiB on a
     # 10-hour, 100 Hz day, docs/performance.md)
@@ -353,6 +481,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
                          reference_height=profile["reference_height_m"],
                          profile_law=profile["model_law"],
                          roughness_length=opts.roughness_length,
+                         line_shear_exponent=line_shear,
                          gravity_roll=(float(opts.gravity_roll)
                                        if _fixed_gravity_roll(opts) else 0.0))
     # A ground-measured line sags and lags behind the kite. Fed straight into the filter
@@ -489,6 +618,10 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "gps_velocity_bias": (None if vbias is None else {
             **vbias.to_dict(), "subtracted": bool(opts.gps_velocity_bias)}),
         "wind_profile": {k: v for k, v in profile.items() if k != "model_law"},
+        "line_shear": ({"exponent": line_shear, "from": line_shear_from}
+                       if opts.wind_profile == "none"
+                       else {"exponent": None, "from": "the wind profile's exponent"}),
+        "anemometer": anemometer,
         "tuning": tuning.to_dict(),
         "site": site.to_dict(),
         "source": source,
@@ -584,6 +717,18 @@ def _profile_settings(opts: EstimatorOptions, timeline: Timeline, seg: slice) ->
             "roughness_length_m": opts.roughness_length if law == "log" else None,
             "veer": bool(opts.veer and law != "none"),
             "model_law": "log" if law == "log" else "power"}
+
+
+def _anemometer_mean(timeline: Timeline, seg: slice, height: float | None) -> dict | None:
+    """The ground anemometer's mean over the flying part, and its height (None without)."""
+    name = STARTUP_STREAMS[0]
+    if not (height and height > 0.0) or not timeline.available(name):
+        return None
+    values = np.asarray(timeline.values[name][seg], dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return None
+    return {"height_m": float(height), "mean_speed": float(values.mean())}
 
 
 def _result_profile(profile: dict) -> dict | None:

@@ -89,3 +89,21 @@ def test_estimate_lets_go_of_the_log_before_the_filter(tmp_path, pointmass_fligh
                                        str(tmp_path / "est.parquet"), "--rate", "20"])
     assert res.exit_code == 0, res.output
     assert alive_at_filter == [False]
+
+
+def test_estimate_line_shear_option(tmp_path, pointmass_flight):
+    res = CliRunner().invoke(app, ["estimate", str(tmp_path / "whatever.mcap"), "-o",
+                                   str(tmp_path / "x.parquet"), "--line-shear", "steep"])
+    assert res.exit_code == 1
+    assert res.stderr.count("\n") == 1 and "--line-shear" in res.stderr
+    log_path = tmp_path / "flight.mcap"
+    write_mcap(pointmass_flight.log.between(pointmass_flight.log.start,
+                                            pointmass_flight.log.start + pd.Timedelta("3min")),
+               log_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = CliRunner().invoke(app, ["estimate", str(log_path), "-o",
+                                       str(tmp_path / "est.parquet"), "--rate", "20",
+                                       "--no-smooth", "--line-shear", "0.2"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["line_shear"] == {"exponent": 0.2, "from": "given"}
