@@ -1,7 +1,8 @@
 """Synthetic-log regression suite: short simulated logs whose accuracy table is stored.
 
 A fixed set of short logs (point-mass and rigid-body fidelity, the EK30 three-line and the
-Kitepower suspended-KCU topology, every sensor setup, a miscalibrated pitot) is estimated
+Kitepower suspended-KCU topology, every sensor setup, a miscalibrated pitot, a uniform
+wind) is estimated
 and scored against the simulator's truth. :data:`CASES` lists them; ``accuracy.json`` beside
 this file stores the figures of every case for several seeds. ``test_regression.py`` runs
 seed 0 in CI and fails when a figure worsens beyond its measured seed-to-seed spread.
@@ -52,6 +53,9 @@ class Flight:
     pitot_scale: float = 1.0
     wind_speed: float = 8.0
     duration: float = 780.0
+    #: the wind's power-law shear; None: the simulator's default (0.14, which the one-wind
+    #: model's line assumes); 0: a uniform wind (docs/validation.md, item 15)
+    shear_exponent: float | None = None
     #: three minutes before a clock ten-minute window: the start-up and burn-in fall before
     #: it, so the window 12:00-12:10 is the one scored
     start: str = "2024-06-01T11:57:00Z"
@@ -71,6 +75,7 @@ _PM = Flight("point")
 _PM_PITOT = Flight("point", pitot_scale=0.8)
 _EK30 = Flight("rigid")
 _EK30_PITOT = Flight("rigid", pitot_scale=0.85)
+_EK30_UNIFORM = Flight("rigid", shear_exponent=0.0)
 _KP = Flight("rigid", system="kitepower-v3", wind_speed=9.0)
 _KP_PITOT = Flight("rigid", system="kitepower-v3", wind_speed=9.0, pitot_scale=0.85)
 
@@ -83,6 +88,9 @@ CASES: tuple[Case, ...] = (
     Case("ek30-airborne", _EK30, "airborne"),
     Case("ek30-gps", _EK30, "gps"),
     Case("ek30-airborne-pitot0.85", _EK30_PITOT, "airborne"),
+    Case("ek30-ground-uniform", _EK30_UNIFORM, "ground"),
+    Case("ek30-gps-uniform-anemometer", _EK30_UNIFORM, "gps",
+         {"line_shear": "anemometer"}),
     Case("kitepower-ground", _KP, "ground"),
     Case("kitepower-gps", _KP, "gps"),
     Case("kitepower-gps-pitot0.85", _KP_PITOT, "gps"),
@@ -96,7 +104,8 @@ def simulated(flight: Flight, seed: int):
 
     return simulate("steady", fidelity=flight.fidelity, duration=flight.duration, seed=seed,
                     wind_speed=flight.wind_speed, system=flight.system,
-                    pitot_scale=flight.pitot_scale, start=flight.start)
+                    pitot_scale=flight.pitot_scale, start=flight.start,
+                    shear_exponent=flight.shear_exponent)
 
 
 def run_case(case: Case, seed: int = 0) -> dict[str, float | None]:
@@ -163,6 +172,9 @@ def update(workers: int = 2) -> dict:
             "fidelity": case.flight.fidelity, "system": case.flight.system or "ek30",
             "setup": case.setup, "pitot_scale": case.flight.pitot_scale,
             "duration_s": case.flight.duration,
+            **({"shear_exponent": case.flight.shear_exponent}
+               if case.flight.shear_exponent is not None else {}),
+            **({"options": case.options} if case.options else {}),
             **{fig: [per_seed[s][fig] for s in SEEDS] for fig in FIGURES + ("windows",)},
         }
     TABLE.write_text(json.dumps(table, indent=1) + "\n")
