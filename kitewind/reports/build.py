@@ -233,7 +233,8 @@ def kpi_document(
         "setup": summary.get("setup"),
         "estimator": {k: summary.get(k) for k in ("options", "measurements_used",
                                                    "used_as_inputs", "smoothed", "winch_mode",
-                                                   "rate_hz", "converged_share", "flying")},
+                                                   "rate_hz", "converged_share", "flying",
+                                                   "line_shear", "anemometer")},
         "wind_profile": assessment.wind_profile,
         "lidar": None
         if lidar is None

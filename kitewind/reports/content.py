@@ -744,6 +744,10 @@ def provenance(
     else:
         rows.append(("wind profile states", "none in this estimate (per-height values from "
                      "kite samples)"))
+        line = summary.get("line_shear")
+        if isinstance(line, dict) and isinstance(line.get("exponent"), int | float):
+            rows.append(("line shear (one wind)",
+                         f"α = {float(line['exponent']):.3f}, {line.get('from', 'unknown')}"))
     s = assessment.settings
     text = (
         f"windows {s.period}, coverage ≥ {s.coverage_threshold:.0%}, height band "

@@ -244,3 +244,22 @@ def test_the_gps_velocity_offset_is_reported(tmp_path: Path, estimate_file: Path
     # kept (--no-gps-velocity-bias): said so
     summary["gps_velocity_bias"]["subtracted"] = False
     assert reported("kept").endswith("nothing subtracted")
+
+
+def test_provenance_states_the_line_shear_of_a_one_wind_estimate(tmp_path: Path,
+                                                                 estimate_file: Path,
+                                                                 lidar_file: Path) -> None:
+    summary_path = estimate_file.with_suffix(".json")
+    summary = json.loads(summary_path.read_text())
+    summary["line_shear"] = {"exponent": 0.0856, "from": "ground anemometer: the power law"}
+    summary_path.write_text(json.dumps(summary))
+    frame = pd.read_parquet(estimate_file)
+    frame.drop(columns=[c for c in frame.columns if c.startswith(("shear_exponent", "veer",
+                                                                  "wind_speed_ref",
+                                                                  "wind_direction_ref"))]
+               ).to_parquet(estimate_file)
+    build_report(estimate_file, [lidar_file], json=tmp_path / "k.json")
+    doc = json.loads((tmp_path / "k.json").read_text())
+    assert doc["provenance"]["line shear (one wind)"] == (
+        "α = 0.086, ground anemometer: the power law")
+    assert doc["estimator"]["line_shear"]["exponent"] == 0.0856
