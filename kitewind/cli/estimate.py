@@ -77,7 +77,7 @@ def command(
     line_shear: Annotated[str | None, typer.Option(
         "--line-shear", metavar="ALPHA|anemometer",
         help="One-wind model: the power-law exponent of the wind along the line below the "
-             "kite (default 1/7), or 'anemometer' to fit it from the ground anemometer and "
+             "kite (default 1/7 = 0.143), or 'anemometer' to fit it from the ground anemometer and "
              "the estimate's wind, estimating again until it settles (up to three "
              "estimates, each with its own progress bar). A line seen at a ground angle "
              "sensor turns with its drag, so there it moves the wind (docs/validation.md, "

@@ -156,10 +156,11 @@ class EstimatorOptions:
         (a site's shear from a met mast or lidar). ``"anemometer"``: estimated with 1/7,
         then again with the exponent of the power law through the ground anemometer's mean
         and the estimate's mean wind at the kite's height, until it settles (at most three
-        estimates; without an anemometer the default stays, and the summary says so;
-        :func:`anemometer_line_shear`). A line seen at
-        a ground angle sensor turns with its drag, so there this assumption moves the
-        wind: 0.5-0.7 m/s per 0.14 of exponent on the rigid-body EK30 (docs/validation.md).
+        estimates, and the log stays in memory until the last; without an anemometer the
+        default stays, and the summary says so; :func:`anemometer_line_shear`). A line seen
+        at a ground angle sensor turns with its drag, so there this assumption moves the
+        wind: 0.2-0.6 m/s per 0.14 of exponent on the rigid-body EK30, more in a stronger
+        wind (docs/validation.md, item 15).
     depower_states : bool or None
         When the log has a depower input, estimate the change of c_L and c_D from powered to
         fully depowered as two more states, so that the coefficients follow the depower
@@ -263,6 +264,9 @@ def _line_shear(opts: EstimatorOptions) -> tuple[float | str, str]:
         raise ConfigurationError(
             "line_shear is the one-wind model's: with a wind profile the line follows the "
             "profile's exponent (leave line_shear unset)")
+    if isinstance(value, bool):
+        raise ConfigurationError(
+            f"line_shear must be an exponent or 'anemometer', got {value!r}")
     if isinstance(value, str):
         if value != "anemometer":
             raise ConfigurationError(
@@ -285,7 +289,9 @@ def anemometer_line_shear(result: EstimateResult) -> dict | None:
     samples, ``z`` their geometric-mean height, ``w_a`` the anemometer's mean over the flying
     part (``result.summary["anemometer"]``) and ``z_a`` its height; clipped to
     :data:`LINE_SHEAR_RANGE`. None when the log has no anemometer or nothing converged above
-    it.
+    it. The two means are over different samples (the anemometer's over the whole flying
+    part, the kite's over the converged ones): a log whose wind changes while the filter has
+    not converged gives them different winds.
     """
     anemometer = result.summary.get("anemometer")
     if not anemometer or not anemometer.get("mean_speed", 0.0) > 0.0:
@@ -337,6 +343,7 @@ def _estimate_line_shear_from_anemometer(log: FlightLog, *, system: System | Non
                 or len(tried) >= LINE_SHEAR_ESTIMATES):
             break
         exponent = fit["exponent"]
+        del result  # its arrays (or scratch file) are not needed while the next one runs
         result = estimate(log, system=system, progress=progress,
                           options=replace(opts, line_shear=exponent))
         runtime += result.summary["runtime_s"]
@@ -345,11 +352,12 @@ def _estimate_line_shear_from_anemometer(log: FlightLog, *, system: System | Non
             "exponent": DEFAULT_LINE_SHEAR,
             "from": "default (1/7): no ground anemometer reading, or nothing converged"}
     else:
-        last = fit if fit is not None else {}
-        result.summary["line_shear"] = {
-            "from": "ground anemometer: the power law through its mean and the estimate's "
-                    "mean wind at the kite",
-            **last, "exponent": exponent, "estimates": tried}
+        how = ("ground anemometer: the power law through its mean and the estimate's mean "
+               "wind at the kite")
+        if fit is None:
+            how += " (the last estimate gave no fit: nothing converged above the anemometer)"
+        result.summary["line_shear"] = {"from": how, **(fit or {}), "exponent": exponent,
+                                        "estimates": tried}
     result.summary["runtime_s"] = runtime
     result.summary["options"]["line_shear"] = "anemometer"
     return result

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import replace
 
@@ -19,6 +18,7 @@ from kitewind.exceptions import ConfigurationError
     (1.5, r"\[0, 1\]"),
     (-0.1, r"\[0, 1\]"),
     (float("nan"), r"\[0, 1\]"),
+    (True, "exponent or 'anemometer'"),
 ])
 def test_bad_line_shear_is_a_clear_error(pointmass_flight, value, message):
     with pytest.raises(ConfigurationError, match=message):
@@ -54,18 +54,21 @@ def test_anemometer_fit_recovers_the_shear_of_the_simulated_wind(uniform_and_she
     # the simulated anemometer (10 m) and the kite see the same power law
     assert line["exponent"] == pytest.approx(alpha, abs=0.04)
     assert line["anemometer_height_m"] == 10.0
-    # the fit is the power law through its two points
-    expected = (math.log(line["kite_wind_speed"] / line["anemometer_speed"])
-                / math.log(line["kite_height_m"] / 10.0))
-    assert line["fitted_exponent"] == pytest.approx(expected)
-    # estimated first with 1/7, then with the fit until it settles
+    # the anemometer's mean over the flying part, close to the whole log's
+    whole = np.nanmean(sim.log["anemometer"]["ground_wind_speed"].to_numpy())
+    assert line["anemometer_speed"] == pytest.approx(whole, rel=0.01)
+    # estimated first with 1/7, then each time with the previous fit, until it settles
     estimates = line["estimates"]
     assert estimates[0]["exponent"] == DEFAULT_LINE_SHEAR
     assert 2 <= len(estimates) <= 3
-    assert estimates[-1]["exponent"] == line["exponent"]
-    refit = anemometer_line_shear(res)
-    assert refit["exponent"] == pytest.approx(estimates[-1]["fitted"])
-    assert abs(refit["exponent"] - line["exponent"]) < 0.01 or len(estimates) == 3
+    for before, after in zip(estimates, estimates[1:], strict=False):
+        assert after["exponent"] == before["fitted"]
+        assert abs(before["fitted"] - before["exponent"]) >= 0.01  # it moved: estimated again
+    assert line["exponent"] == estimates[-1]["exponent"]
+    settled = abs(estimates[-1]["fitted"] - estimates[-1]["exponent"]) < 0.01
+    assert settled or len(estimates) == 3
+    # the result's own fit is the last entry's
+    assert anemometer_line_shear(res)["exponent"] == pytest.approx(estimates[-1]["fitted"])
 
 
 def test_default_line_shear_and_the_anemometer_are_in_the_summary(uniform_and_sheared):
