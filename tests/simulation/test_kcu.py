@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from rigid_helpers import hold_at_tension
 
 from kitewind.data_formats.systems import System, load_system
 from kitewind.exceptions import ConfigurationError
@@ -135,12 +136,7 @@ def _static_kcu(tension: float) -> RigidSimulator:
     """Wing held fixed in still air, main drum at constant tension, line settled."""
     wind = WindField(speed=0.0, turbulence_intensity=0.0)
     sim = RigidSimulator(wind, start_length=250.0, config=RigidKiteConfig.for_system(V3))
-    P = sim.P
-    P[d.P_FIXKITE] = 1.0
-    P[d.P_AERO] = 0.0
-    P[d.P_MODE] = 0
-    P[d.P_TMIN] = tension
-    P[d.P_TMAX] = tension
+    hold_at_tension(sim, tension)
     sim.advance(3000)
     return sim
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from rigid_helpers import hold_at_tension
 
 from kitewind.simulation.rigid import (
     ControllerConfig,
@@ -150,18 +151,6 @@ def test_material_damping_dissipates_energy():
     assert sim.energy() < e0 * 0.999
 
 
-def _hold_at_tension(sim: RigidSimulator, tension: float) -> None:
-    """Kite fixed, its aerodynamics off, the main drum at a constant tension, the control
-    drums held."""
-    P = sim.P
-    P[d.P_FIXKITE] = 1.0
-    P[d.P_AERO] = 0.0
-    P[d.P_MODE] = 0
-    P[d.P_TMIN] = tension
-    P[d.P_TMAX] = tension
-    P[d.P_CMODE] = 2
-
-
 @pytest.mark.parametrize("tension", [300.0, 1000.0, 3000.0])
 def test_sag_matches_catenary_and_grows_as_tension_falls(tension):
     """Kite held fixed in still air, main drum at constant tension: the angle between the
@@ -173,7 +162,7 @@ def test_sag_matches_catenary_and_grows_as_tension_falls(tension):
 
     wind = WindField(speed=0.0, turbulence_intensity=0.0)
     sim = RigidSimulator(wind, start_length=200.0)
-    _hold_at_tension(sim, tension)
+    hold_at_tension(sim, tension)
     P = sim.P
     sim.advance(2000)
     angles, sensed = [], []
@@ -216,7 +205,7 @@ def test_drag_sag_in_a_sheared_wind_matches_the_line_model(elevation, tension):
                      turbulence_intensity=0.0, shear="power", shear_exponent=1 / 7)
     sim = RigidSimulator(wind, start_length=300.0, controller=ControllerConfig(
         elevation=math.radians(elevation - 4.0)))  # the start is 4 deg above it
-    _hold_at_tension(sim, tension)
+    hold_at_tension(sim, tension)
     P = sim.P
     sim.y[3:6] = 0.0  # the fixed kite at rest (the start is flying crosswind)
     sim.y[10:13] = 0.0
