@@ -171,4 +171,10 @@ def command(
            if line_shear is not None else {}),
         **({"gps_velocity_bias": s["gps_velocity_bias"]}
            if s.get("gps_velocity_bias") is not None else {}),
+        **({"restarts": s["restarts"]} if s.get("restarts") else {}),
     }, indent=2))
+    for r in s.get("restarts", ()):
+        typer.echo(f"warning: the filter lost the kite at {r['lost']}; no estimate from "
+                   f"{r['dropped_from']}"
+                   + (f", started again at {r['restarted']}" if r["restarted"]
+                      else " to the end"), err=True)

@@ -23,6 +23,7 @@ from ..data_formats.systems import System
 from ..data_formats.timeline import Timeline, build_timeline, clock_rate, log_variables
 from ..exceptions import ConfigurationError, EstimationError
 from ..model import spec
+from . import recovery
 from ._memory import paged_rows, release_freed_memory, release_mapped, scratch_array
 from .converged import converged_flags
 from .flying import FLYING_STREAMS, find_flying, start_under_tension
@@ -559,12 +560,13 @@ def estimate(log: FlightLog, *, system: System | None = None,
             mean, std = store((n_total, n)), store((n_total, n))
             if opts.smooth and opts.keep_filter:
                 fmean, fstd = store((n_total, n)), store((n_total, n))
-        out = _run(x0, S0, problem, opts=run_opts,
-                   n_burn=min(int(opts.burn_in_seconds / dt), problem.n_steps - 1),
-                   progress=progress if last else None,
-                   rows=(mean[seg], std[seg],
-                         fmean[seg] if fmean is not None else None,
-                         fstd[seg] if fstd is not None else None))
+        out = _run_recovering(x0, S0, problem, opts=run_opts,
+                              n_burn=min(int(opts.burn_in_seconds / dt), problem.n_steps - 1),
+                              progress=progress if last else None,
+                              rows=(mean[seg], std[seg],
+                                    fmean[seg] if fmean is not None else None,
+                                    fstd[seg] if fstd is not None else None),
+                              system=system)
         pass_info.append({"angle_model": model,
                           "mean_nis_per_dof": float(np.nansum(out["nis"])
                                                     / max(int(np.sum(out["dof"])), 1))})
@@ -588,11 +590,13 @@ def estimate(log: FlightLog, *, system: System | None = None,
                  nis=nis, dof=dof, window=int(round(30.0 * timeline.rate)),
                  downwind_window=int(round(600.0 * timeline.rate)))
     converged = converged_flags(*paged_rows(mean, std), **flags)
-    converged[i0:i0 + out["n_burn"]] = False
     fconverged = None
     if fmean is not None:
         fconverged = converged_flags(*paged_rows(fmean, fstd), **flags)
-        fconverged[i0:i0 + out["n_burn"]] = False
+    for a, b in out["unconverged"]:  # burn-ins, and where a lost filter was restarted
+        converged[i0 + a:i0 + b] = False
+        if fconverged is not None:
+            fconverged[i0 + a:i0 + b] = False
 
     runtime = _time.perf_counter() - started
     names = spec.CHANNEL_NAMES
@@ -605,6 +609,11 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "accepted": {nm: int(out["accepted"][j]) for j, nm in enumerate(names) if nm in used},
         "burn_in_s": float(out["n_burn"] * dt),
         "numerics": out["numerics"],
+        "restarts": [{"lost": timeline.time[i0 + r["lost"]].isoformat(),
+                      "dropped_from": timeline.time[i0 + r["dropped_from"]].isoformat(),
+                      "restarted": (timeline.time[i0 + r["restarted"]].isoformat()
+                                    if r["restarted"] is not None else None)}
+                     for r in out["restarts"]],
         "smoothed": bool(opts.smooth),
         "winch_mode": mode,
         "rate_hz": timeline.rate,
@@ -825,6 +834,96 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
     _add_numerics(numerics, main)
     return {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
             "n_burn": start, "numerics": numerics}
+
+
+def _run_recovering(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *,
+                    opts: EstimatorOptions, n_burn: int, progress: ProgressCallback | None,
+                    rows: tuple, system: System) -> dict:
+    """:func:`_run`, restarted where the filter lost the kite (:mod:`.recovery`).
+
+    A run that never loses the kite is :func:`_run`'s, to the bit. Where one does (its
+    position or velocity std runs away), the rows from ``LOST_BEFORE_S`` before the loss
+    to ``RESTART_AFTER_S`` after it are left without an estimate (NaN, not converged), the
+    part before is run again alone (so that the smoother does not carry the lost state
+    back into it), and a new run starts after the gap: kinematics fitted afresh, the slow
+    states from before the loss, the initial covariance, a burn-in of
+    ``RESTART_BURN_IN_S`` (flagged not converged). Up to
+    ``MAX_RESTARTS`` times; a part too short to restart in is left without an estimate.
+
+    Returns :func:`_run`'s dict over the whole problem, with ``unconverged`` (the row
+    spans to flag: burn-ins and gaps) and ``restarts`` (per restart the rows ``lost``,
+    ``dropped_from`` and ``restarted``, None when it did not start again).
+    """
+    mean, std, fmean, fstd = rows
+    N = problem.n_steps
+    dt = problem.dt
+    back = max(int(round(recovery.LOST_BEFORE_S / dt)), 1)
+    after = max(int(round(recovery.RESTART_AFTER_S / dt)), 1)
+    nis = np.zeros(N)
+    dof = np.zeros(N, dtype=np.int64)
+    rejected = accepted = None
+    numerics = {"skipped_updates": 0, "skipped_predictions": 0, "nonfinite_predictions": 0}
+    unconverged: list[tuple[int, int]] = []
+    restarts: list[dict] = []
+    first_burn = None
+    a, piece_x0, piece_S0, burn = 0, x0, S0, n_burn
+
+    def view(r: np.ndarray | None, lo: int, hi: int) -> np.ndarray | None:
+        return None if r is None else r[lo:hi]
+
+    while True:
+        part = recovery.part(problem, a) if a else problem
+        burn = min(burn, part.n_steps - 1)
+        out = _run(piece_x0, piece_S0, part, opts=opts, n_burn=burn, progress=progress,
+                   rows=tuple(view(r, a, N) for r in rows))
+        lost = recovery.first_lost((fstd if fstd is not None else std)[a:N])
+        if lost is not None:
+            # keep what came before the loss, less the seconds before it; nothing when
+            # that is not past the part's own burn-in
+            stop = a + lost - back if lost - back > burn + 1 else a
+            if stop > a and opts.smooth:
+                # the part before the loss, smoothed alone
+                out = _run(piece_x0, piece_S0, recovery.part(part, 0, stop - a), opts=opts,
+                           n_burn=burn, progress=progress,
+                           rows=tuple(view(r, a, stop) for r in rows))
+        end = N if lost is None else stop
+        k = end - a
+        nis[a:end], dof[a:end] = out["nis"][:k], out["dof"][:k]
+        rejected = out["rejected"] if rejected is None else rejected + out["rejected"]
+        accepted = out["accepted"] if accepted is None else accepted + out["accepted"]
+        _add_numerics(numerics, out)
+        unconverged.append((a, a + out["n_burn"]))
+        if first_burn is None:
+            first_burn = out["n_burn"]
+        if lost is None:
+            break
+        restart = a + lost + after
+        for r in rows:
+            if r is not None:
+                r[end:N] = np.nan
+                release_mapped(r)
+        nis[end:N], dof[end:N] = np.nan, 0
+        # the slow states from the last row kept (or this part's start when none was)
+        slow = (np.asarray((fmean if fmean is not None else mean)[end - 1], dtype=np.float64)
+                if end > a else np.asarray(piece_x0, dtype=np.float64))
+        piece_x0 = None
+        if len(restarts) < recovery.MAX_RESTARTS and N - restart > 2 * after:
+            try:
+                piece_x0 = recovery.restart_state(recovery.part(problem, restart), slow,
+                                                  system=system)
+            except EstimationError:  # no angles to start from after the loss
+                piece_x0 = None
+        if piece_x0 is None:
+            unconverged.append((end, N))
+            restarts.append({"lost": a + lost, "dropped_from": end, "restarted": None})
+            break
+        unconverged.append((end, restart))
+        restarts.append({"lost": a + lost, "dropped_from": end, "restarted": restart})
+        a, piece_S0 = restart, S0
+        burn = min(n_burn, max(int(round(recovery.RESTART_BURN_IN_S / dt)), 1))
+    return {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
+            "n_burn": first_burn, "numerics": numerics, "unconverged": unconverged,
+            "restarts": restarts}
 
 
 def _line_turn(x: np.ndarray, u: np.ndarray, p: np.ndarray, *,

@@ -748,6 +748,15 @@ def provenance(
         if isinstance(line, dict) and isinstance(line.get("exponent"), int | float):
             rows.append(("line shear (one wind)",
                          f"α = {float(line['exponent']):.3f}, {line.get('from', 'unknown')}"))
+    restarts = summary.get("restarts")
+    if isinstance(restarts, list) and restarts:
+        def hms(value: Any) -> str:
+            return pd.Timestamp(value).strftime("%H:%M:%S") if value else "the end"
+
+        gaps = ", ".join(f"{hms(r.get('dropped_from'))} – {hms(r.get('restarted'))}"
+                         for r in restarts if isinstance(r, dict))
+        rows.append(("filter restarts", f"{len(restarts)}: lost the kite, no estimate "
+                                        f"{gaps} UTC"))
     s = assessment.settings
     text = (
         f"windows {s.period}, coverage ≥ {s.coverage_threshold:.0%}, height band "

@@ -263,3 +263,26 @@ def test_provenance_states_the_line_shear_of_a_one_wind_estimate(tmp_path: Path,
     assert doc["provenance"]["line shear (one wind)"] == (
         "α = 0.086, ground anemometer: the power law")
     assert doc["estimator"]["line_shear"]["exponent"] == 0.0856
+
+
+def test_provenance_states_where_the_filter_was_restarted(tmp_path: Path, estimate_file: Path,
+                                                           lidar_file: Path) -> None:
+    summary_path = estimate_file.with_suffix(".json")
+    summary = json.loads(summary_path.read_text())
+    summary["restarts"] = [
+        {"lost": "2024-06-01T12:06:38.9+00:00", "dropped_from": "2024-06-01T12:06:28.9+00:00",
+         "restarted": "2024-06-01T12:06:48.9+00:00"},
+        {"lost": "2024-06-01T12:29:50+00:00", "dropped_from": "2024-06-01T12:29:40+00:00",
+         "restarted": None}]
+    summary_path.write_text(json.dumps(summary))
+    build_report(estimate_file, [lidar_file], json=tmp_path / "k.json")
+    doc = json.loads((tmp_path / "k.json").read_text())
+    assert doc["provenance"]["filter restarts"] == (
+        "2: lost the kite, no estimate 12:06:28 – 12:06:48, 12:29:40 – the end UTC")
+
+
+def test_provenance_has_no_restart_row_for_a_run_that_kept_the_kite(
+        tmp_path: Path, estimate_file: Path, lidar_file: Path) -> None:
+    build_report(estimate_file, [lidar_file], json=tmp_path / "k.json")
+    doc = json.loads((tmp_path / "k.json").read_text())
+    assert "filter restarts" not in doc["provenance"]
