@@ -110,3 +110,4 @@ def test_a_filter_lost_near_the_end_is_not_restarted(pointmass_flight, monkeypat
     after = pd.DatetimeIndex(frame["time"]) >= t0
     assert after.sum() > 0 and np.isnan(frame.loc[after, "wind_x"]).all()
     assert res.summary["converged_share"] > 0.5
+
