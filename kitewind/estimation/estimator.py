@@ -793,6 +793,7 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
     dof = np.zeros(N, dtype=np.int64)
     rejected = accepted = None
     numerics = {"skipped_updates": 0, "skipped_predictions": 0, "nonfinite_predictions": 0}
+    lost: list[int] = []  # rows where the forward filter's std says it lost the kite
     start = 0
     if n_burn > 0:
         burn = run_filter(fx, hx, x0=x0, S0=S0, u=u[:n_burn + 1], z=_with_empty_last(z, n_burn),
@@ -806,6 +807,9 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
         # prediction to step n_burn, the prior of the gated pass
         x0, S0 = burn.x_final, burn.S_final
         _add_numerics(numerics, burn)
+        k = recovery.first_lost(burn.std[:n_burn])
+        if k is not None:
+            lost.append(k)
         start = n_burn
 
     def into(x_rows: np.ndarray, std_rows: np.ndarray) -> Any:
@@ -815,25 +819,37 @@ def _run(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *, opts: Estima
             release_mapped(x_rows, std_rows)  # rows kept in a file leave memory
         return sink
 
+    def watch(inner: Any) -> Any:
+        """A sink of the forward filter's rows that notes where it lost the kite (the
+        blocks may come in any order), then hands them on to ``inner``."""
+        def sink(a: int, b: int, x_block: np.ndarray, std_block: np.ndarray) -> None:
+            k = recovery.first_lost(std_block)
+            if k is not None:
+                lost.append(start + a + k)
+            if inner is not None:
+                inner(a, b, x_block, std_block)
+        return sink
+
     if smooth:
         keep = fmean is not None
         cache = (int(max(opts.smoother_cache_mb, 0.0) * 2**20) if dtype == np.float64
                  else 0)  # a long log keeps the memory instead
+        # the filtered rows are streamed either way (to be watched), kept only with keep
         main = run_smoother(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
                             gate_probability=opts.gate_probability, gate_mode=opts.gate_mode,
                             progress=progress, sink=into(mean, std),
-                            filter_sink=into(fmean, fstd) if keep else None,
-                            return_filter=keep, cache_bytes=cache, **rest)
+                            filter_sink=watch(into(fmean, fstd) if keep else None),
+                            return_filter=True, cache_bytes=cache, **rest)
     else:
         main = run_filter(fx, hx, x0=x0, S0=S0, u=u[start:], z=z[start:],
                           gate_probability=opts.gate_probability, gate_mode=opts.gate_mode,
-                          progress=progress, sink=into(mean, std), **rest)
+                          progress=progress, sink=watch(into(mean, std)), **rest)
     nis[start:], dof[start:] = main.nis, main.dof
     rejected = main.rejected if rejected is None else rejected + main.rejected
     accepted = main.accepted if accepted is None else accepted + main.accepted
     _add_numerics(numerics, main)
     return {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
-            "n_burn": start, "numerics": numerics}
+            "n_burn": start, "numerics": numerics, "lost": min(lost) if lost else None}
 
 
 def _run_recovering(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *,
@@ -841,13 +857,14 @@ def _run_recovering(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *,
                     rows: tuple, system: System) -> dict:
     """:func:`_run`, restarted where the filter lost the kite (:mod:`.recovery`).
 
-    A run that never loses the kite is :func:`_run`'s, to the bit. Where one does (its
-    position or velocity std runs away), the rows from ``LOST_BEFORE_S`` before the loss
-    to ``RESTART_AFTER_S`` after it are left without an estimate (NaN, not converged), the
-    part before is run again alone (so that the smoother does not carry the lost state
-    back into it), and a new run starts after the gap: kinematics fitted afresh, the slow
-    states from before the loss, the initial covariance, a burn-in of
-    ``RESTART_BURN_IN_S`` (flagged not converged). Up to
+    A run that never loses the kite is :func:`_run`'s, to the bit. Where one does (the
+    forward filter's position or velocity std runs away), the rows from ``LOST_BEFORE_S``
+    before the loss to ``RESTART_AFTER_S`` after it are left without an estimate (NaN, not
+    converged), the part before is run again alone (so that the smoother does not carry the
+    lost state back into it, and the counts are its own), and a new run starts after the
+    gap: kinematics fitted afresh, the slow states from before the loss, the initial
+    covariance, a burn-in of ``RESTART_BURN_IN_S`` (the full ``n_burn`` when nothing past
+    the part's own burn-in was kept; flagged not converged either way). Up to
     ``MAX_RESTARTS`` times; a part too short to restart in is left without an estimate.
 
     Returns :func:`_run`'s dict over the whole problem, with ``unconverged`` (the row
@@ -859,6 +876,7 @@ def _run_recovering(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *,
     dt = problem.dt
     back = max(int(round(recovery.LOST_BEFORE_S / dt)), 1)
     after = max(int(round(recovery.RESTART_AFTER_S / dt)), 1)
+    short_burn = max(int(round(recovery.RESTART_BURN_IN_S / dt)), 1)
     nis = np.zeros(N)
     dof = np.zeros(N, dtype=np.int64)
     rejected = accepted = None
@@ -876,52 +894,66 @@ def _run_recovering(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *,
         burn = min(burn, part.n_steps - 1)
         out = _run(piece_x0, piece_S0, part, opts=opts, n_burn=burn, progress=progress,
                    rows=tuple(view(r, a, N) for r in rows))
-        lost = recovery.first_lost((fstd if fstd is not None else std)[a:N])
-        if lost is not None:
-            # keep what came before the loss, less the seconds before it; nothing when
-            # that is not past the part's own burn-in
-            stop = a + lost - back if lost - back > burn + 1 else a
-            if stop > a and opts.smooth:
-                # the part before the loss, smoothed alone
-                out = _run(piece_x0, piece_S0, recovery.part(part, 0, stop - a), opts=opts,
-                           n_burn=burn, progress=progress,
-                           rows=tuple(view(r, a, stop) for r in rows))
-        end = N if lost is None else stop
-        k = end - a
-        nis[a:end], dof[a:end] = out["nis"][:k], out["dof"][:k]
-        rejected = out["rejected"] if rejected is None else rejected + out["rejected"]
-        accepted = out["accepted"] if accepted is None else accepted + out["accepted"]
-        _add_numerics(numerics, out)
-        unconverged.append((a, a + out["n_burn"]))
         if first_burn is None:
             first_burn = out["n_burn"]
+        lost = out["lost"]
+        if lost is None:
+            end = N
+        else:
+            # keep what came before the loss, less the seconds before it; nothing when
+            # that is not past the part's own burn-in. What is kept is run again alone:
+            # its smoothed rows and its counts are then its own.
+            end = a + lost - back if lost - back > burn + 1 else a
+            out = None
+            if end > a:
+                out = _run(piece_x0, piece_S0, recovery.part(part, 0, end - a), opts=opts,
+                           n_burn=burn, progress=progress,
+                           rows=tuple(view(r, a, end) for r in rows))
+        if out is not None:
+            k = end - a
+            nis[a:end], dof[a:end] = out["nis"][:k], out["dof"][:k]
+            rejected = out["rejected"] if rejected is None else rejected + out["rejected"]
+            accepted = out["accepted"] if accepted is None else accepted + out["accepted"]
+            for key in numerics:
+                numerics[key] += out["numerics"][key]
+            unconverged.append((a, a + out["n_burn"]))
         if lost is None:
             break
         restart = a + lost + after
-        for r in rows:
+        for r in rows:  # the gap (a restarted run writes over the rest)
             if r is not None:
-                r[end:N] = np.nan
+                r[end:min(restart, N)] = np.nan
                 release_mapped(r)
         nis[end:N], dof[end:N] = np.nan, 0
         # the slow states from the last row kept (or this part's start when none was)
         slow = (np.asarray((fmean if fmean is not None else mean)[end - 1], dtype=np.float64)
                 if end > a else np.asarray(piece_x0, dtype=np.float64))
-        piece_x0 = None
+        next_x0 = None
         if len(restarts) < recovery.MAX_RESTARTS and N - restart > 2 * after:
             try:
-                piece_x0 = recovery.restart_state(recovery.part(problem, restart), slow,
-                                                  system=system)
+                next_x0 = recovery.restart_state(recovery.part(problem, restart), slow,
+                                                 system=system, fallback=piece_x0)
             except EstimationError:  # no angles to start from after the loss
-                piece_x0 = None
-        if piece_x0 is None:
+                next_x0 = None
+        if next_x0 is None:
+            for r in rows:
+                if r is not None:
+                    r[end:N] = np.nan
+                    release_mapped(r)
             unconverged.append((end, N))
             restarts.append({"lost": a + lost, "dropped_from": end, "restarted": None})
             break
         unconverged.append((end, restart))
         restarts.append({"lost": a + lost, "dropped_from": end, "restarted": restart})
-        a, piece_S0 = restart, S0
-        burn = min(n_burn, max(int(round(recovery.RESTART_BURN_IN_S / dt)), 1))
-    return {"nis": nis, "dof": dof, "rejected": rejected, "accepted": accepted,
+        # a short burn-in when the slow states come from a run that had settled; the
+        # part's own when nothing past its burn-in was kept (a loss within it)
+        burn = short_burn if end > a else burn
+        a, piece_x0, piece_S0 = restart, next_x0, S0
+    return {"nis": nis, "dof": dof,
+            "rejected": rejected if rejected is not None else np.zeros(len(problem.Rs),
+                                                                       dtype=np.int64),
+            "accepted": accepted if accepted is not None else np.zeros(len(problem.Rs),
+                                                                       dtype=np.int64),
             "n_burn": first_burn, "numerics": numerics, "unconverged": unconverged,
             "restarts": restarts}
 

@@ -49,15 +49,15 @@ def first_lost(std: np.ndarray) -> int | None:
     Parameters
     ----------
     std : ndarray, shape (N, n)
-        Standard deviations of a run, in the spec's layout (position and velocity first).
+        Standard deviations of a run (or a block of its rows), in the spec's layout
+        (position and velocity first).
     """
     if std.shape[0] == 0:
         return None
-    pos = np.asarray(std[:, spec.I_POSITION], dtype=np.float64)
-    vel = np.asarray(std[:, spec.I_VELOCITY], dtype=np.float64)
-    bad = ((pos > LOST_POSITION_STD).any(axis=1) | (vel > LOST_VELOCITY_STD).any(axis=1)
-           | ~np.isfinite(pos).all(axis=1) | ~np.isfinite(vel).all(axis=1))
-    hits = np.flatnonzero(bad)
+    pos = std[:, spec.I_POSITION]
+    vel = std[:, spec.I_VELOCITY]
+    bad = ~((pos <= LOST_POSITION_STD).all(axis=1) & (vel <= LOST_VELOCITY_STD).all(axis=1))
+    hits = np.flatnonzero(bad)  # NaN fails both comparisons: counted as lost
     return int(hits[0]) if hits.size else None
 
 
@@ -66,26 +66,29 @@ def part(problem: FilterProblem, start: int, stop: int | None = None) -> FilterP
     return _replace(problem, u=problem.u[start:stop], z=problem.z[start:stop])
 
 
-def restart_state(problem: FilterProblem, slow: np.ndarray, *,
-                  system: System) -> np.ndarray:
+def restart_state(problem: FilterProblem, slow: np.ndarray, *, system: System,
+                  fallback: np.ndarray) -> np.ndarray:
     """Initial state of a restarted run over ``problem`` (the part after the loss).
 
     The kinematics come from the measurements of its first second (as at the start of a
-    flight, :func:`~kitewind.estimation.startup.initial_state`); every other state (wind,
-    coefficients, the optional states) from ``slow``, the filter's state before the loss,
-    where it is finite.
+    flight, :func:`~kitewind.estimation.startup.initial_state`), and so do the states that
+    follow them within seconds (the line's turn, the wing's radial speed about the drum's:
+    their priors); every other state (wind, coefficients, the slow optional states) from
+    ``slow``, the filter's state before the loss, where it is finite, else from
+    ``fallback`` (the state the lost run started from).
     """
     layout = problem.layout
+    slow = np.where(np.isfinite(slow), slow, np.asarray(fallback, dtype=np.float64))
     q = initial_state(problem.full_z(start_rows(problem)), problem.u,
                       wind=np.asarray(slow[spec.I_WIND], dtype=np.float64), system=system,
                       dt=problem.dt, layout=layout, p=problem.p)
-    kinematic = np.zeros(layout.n, dtype=bool)
+    fast = np.zeros(layout.n, dtype=bool)
     for span in (spec.I_POSITION, spec.I_VELOCITY, spec.I_ACCELERATION):
-        kinematic[span] = True
-    for name in ("elevation_turn", "azimuth_turn"):  # the line's shape follows the kite's
+        fast[span] = True
+    for name in ("elevation_turn", "azimuth_turn", "radial_speed_offset"):
         i = layout.index(name)
         if i >= 0:
-            kinematic[i] = True
-    take = ~kinematic & np.isfinite(slow)
+            fast[i] = True
+    take = ~fast & np.isfinite(slow)
     q[take] = slow[take]
     return q
