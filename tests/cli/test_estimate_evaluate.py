@@ -107,3 +107,33 @@ def test_estimate_line_shear_option(tmp_path, pointmass_flight):
                                        "--no-smooth", "--line-shear", "0.2"])
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["line_shear"] == {"exponent": 0.2, "from": "given"}
+
+
+def test_estimate_says_where_the_filter_lost_the_kite(tmp_path, pointmass_flight,
+                                                      monkeypatch):
+    from kitewind.estimation import estimator
+
+    log_path = tmp_path / "flight.mcap"
+    write_mcap(pointmass_flight.log.between(pointmass_flight.log.start,
+                                            pointmass_flight.log.start + pd.Timedelta("5min")),
+               log_path)
+    real = estimator._run
+    calls = []
+
+    def lose_once(*args, **kwargs):  # the first run loses the kite 200 s in (20 Hz)
+        out = real(*args, **kwargs)
+        calls.append(1)
+        if len(calls) == 1:
+            out["lost"] = 4000
+        return out
+
+    monkeypatch.setattr(estimator, "_run", lose_once)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = CliRunner().invoke(app, ["estimate", str(log_path), "-o",
+                                       str(tmp_path / "est.parquet"), "--rate", "20"])
+    assert res.exit_code == 0, res.output
+    (r,) = json.loads(res.stdout)["restarts"]
+    assert r["restarted"] is not None
+    assert res.stderr.count("warning: the filter lost the kite at") == 1
+    assert r["dropped_from"] in res.stderr and r["restarted"] in res.stderr
