@@ -920,11 +920,6 @@ def _run_recovering(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *,
         if lost is None:
             break
         restart = a + lost + after
-        for r in rows:  # the gap (a restarted run writes over the rest)
-            if r is not None:
-                r[end:min(restart, N)] = np.nan
-                release_mapped(r)
-        nis[end:N], dof[end:N] = np.nan, 0
         # the slow states from the last row kept (or this part's start when none was)
         slow = (np.asarray((fmean if fmean is not None else mean)[end - 1], dtype=np.float64)
                 if end > a else np.asarray(piece_x0, dtype=np.float64))
@@ -935,16 +930,19 @@ def _run_recovering(x0: np.ndarray, S0: np.ndarray, problem: FilterProblem, *,
                                                  system=system, fallback=piece_x0)
             except EstimationError:  # no angles to start from after the loss
                 next_x0 = None
+        # no estimate in the gap, or to the end without a restart (a restarted run writes
+        # over the rest)
+        gap_end = restart if next_x0 is not None else N
+        for r in rows:
+            if r is not None:
+                r[end:gap_end] = np.nan
+                release_mapped(r)
+        nis[end:N], dof[end:N] = np.nan, 0
+        unconverged.append((end, gap_end))
+        restarts.append({"lost": a + lost, "dropped_from": end,
+                         "restarted": restart if next_x0 is not None else None})
         if next_x0 is None:
-            for r in rows:
-                if r is not None:
-                    r[end:N] = np.nan
-                    release_mapped(r)
-            unconverged.append((end, N))
-            restarts.append({"lost": a + lost, "dropped_from": end, "restarted": None})
             break
-        unconverged.append((end, restart))
-        restarts.append({"lost": a + lost, "dropped_from": end, "restarted": restart})
         # a short burn-in when the slow states come from a run that had settled; the
         # part's own when nothing past its burn-in was kept (a loss within it)
         burn = short_burn if end > a else burn

@@ -12,12 +12,16 @@ from kitewind.cli.main import app
 from kitewind.data_formats import write_mcap
 
 
+def _write_head(flight, minutes: int, path) -> None:
+    """The first ``minutes`` of a simulated flight's log, as an MCAP file at ``path``."""
+    log = flight.log
+    write_mcap(log.between(log.start, log.start + pd.Timedelta(minutes=minutes)), path)
+
+
 def test_estimate_then_evaluate(tmp_path, pointmass_flight):
     log_path = tmp_path / "flight.mcap"
     truth_path = tmp_path / "truth.parquet"
-    write_mcap(pointmass_flight.log.between(pointmass_flight.log.start,
-                                            pointmass_flight.log.start + pd.Timedelta("5min")),
-               log_path)
+    _write_head(pointmass_flight, 5, log_path)
     pointmass_flight.truth.reset_index().to_parquet(truth_path)
     runner = CliRunner()
     out = tmp_path / "est.parquet"
@@ -66,9 +70,7 @@ def test_estimate_lets_go_of_the_log_before_the_filter(tmp_path, pointmass_fligh
     import kitewind.estimation.estimator as estimator
 
     log_path = tmp_path / "flight.mcap"
-    write_mcap(pointmass_flight.log.between(pointmass_flight.log.start,
-                                            pointmass_flight.log.start + pd.Timedelta("3min")),
-               log_path)
+    _write_head(pointmass_flight, 3, log_path)
     refs, alive_at_filter = [], []
     read_log, run = kitewind.data_formats.read_log, estimator._run
 
@@ -97,9 +99,7 @@ def test_estimate_line_shear_option(tmp_path, pointmass_flight):
     assert res.exit_code == 1
     assert res.stderr.count("\n") == 1 and "--line-shear" in res.stderr
     log_path = tmp_path / "flight.mcap"
-    write_mcap(pointmass_flight.log.between(pointmass_flight.log.start,
-                                            pointmass_flight.log.start + pd.Timedelta("3min")),
-               log_path)
+    _write_head(pointmass_flight, 3, log_path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = CliRunner().invoke(app, ["estimate", str(log_path), "-o",
@@ -114,9 +114,7 @@ def test_estimate_says_where_the_filter_lost_the_kite(tmp_path, pointmass_flight
     from kitewind.estimation import estimator
 
     log_path = tmp_path / "flight.mcap"
-    write_mcap(pointmass_flight.log.between(pointmass_flight.log.start,
-                                            pointmass_flight.log.start + pd.Timedelta("5min")),
-               log_path)
+    _write_head(pointmass_flight, 5, log_path)
     real = estimator._run
     calls = []
 
