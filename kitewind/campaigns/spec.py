@@ -60,7 +60,7 @@ SKIP_DIRS: frozenset[str] = frozenset({"__pycache__", "node_modules"})
 LOG_SUFFIXES: tuple[str, ...] = (".mcap", ".csv")
 #: Bytes sniffed to detect a file's format. [bytes]
 SNIFF_BYTES: int = 65536
-SETUPS: tuple[str, ...] = ("ground", "airborne", "gps")
+SETUPS: tuple[str, ...] = ("auto", "ground", "airborne", "gps")
 WINCH_MODES: tuple[str, ...] = ("auto", "torque", "reel-speed")
 
 _TOP_KEYS = {"name", "folder", "setup", "system", "rate", "smooth", "winch_mode", "format",
@@ -86,8 +86,9 @@ class FlightSpec:
         Unique name, also the partition ``flight=<name>`` of the results dataset.
     log : str
         Path or fsspec URL of the log (file, or folder of Kitepower cycle CSVs).
-    setup : {"ground", "airborne", "gps"}
-        Sensor setup.
+    setup : {"auto", "ground", "airborne", "gps"}
+        Sensor setup; ``auto`` (default): the richest the log has sensors for (as
+        :func:`kitewind.estimate`).
     system : str, optional
         System preset name or path/URL of a system file; default the log's own.
     site : dict
@@ -109,7 +110,7 @@ class FlightSpec:
 
     name: str
     log: str
-    setup: str = "ground"
+    setup: str = "auto"
     system: str | None = None
     site: dict[str, Any] = field(default_factory=dict)
     rate: float | None = None

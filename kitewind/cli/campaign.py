@@ -9,7 +9,7 @@ import typer
 
 from ._common import check_choice, command_line, fail, handle_errors, progress_bar
 
-SETUPS: tuple[str, ...] = ("ground", "airborne", "gps")
+SETUPS: tuple[str, ...] = ("auto", "ground", "airborne", "gps")
 
 
 @handle_errors
@@ -33,8 +33,9 @@ def command(
         help="Use a running Dask scheduler, e.g. tcp://10.0.0.5:8786, instead of a local "
              "cluster; its workers must reach FOLDER and OUT.")] = None,
     setup: Annotated[str | None, typer.Option(
-        metavar="ground|airborne|gps",
-        help="Sensor setup for every flight without its own.")] = None,
+        metavar="auto|ground|airborne|gps",
+        help="Sensor setup for every flight without its own; default auto: the richest "
+             "each log has sensors for.")] = None,
     system: Annotated[str | None, typer.Option(
         metavar="PRESET_OR_FILE",
         help="System preset (ek30, kitepower-v3) or file for every flight without its own; "

@@ -20,9 +20,10 @@ def command(
                                          help="Results file, .parquet or .csv; a JSON summary "
                                               "is written beside it.")],
     setup: Annotated[str, typer.Option(
-        metavar="ground|airborne|gps",
+        metavar="auto|ground|airborne|gps",
         help="Sensor setup: ground (tether length, angles, force), airborne (+ acceleration, "
-             "airspeed), gps (+ GPS position, velocity).")] = "ground",
+             "airspeed), gps (+ GPS position, velocity); auto: the richest the log has "
+             "sensors for (printed).")] = "auto",
     smooth: Annotated[bool, typer.Option("--smooth/--no-smooth",
                                          help="Run the RTS smoother after the filter.")] = True,
     system: Annotated[str | None, typer.Option(metavar="PRESET_OR_FILE",
@@ -100,7 +101,7 @@ def command(
     from ..estimation.estimator import EstimatorOptions
     from ..exceptions import ConfigurationError
 
-    check_choice("--setup", setup, ("ground", "airborne", "gps"))
+    check_choice("--setup", setup, ("auto", "ground", "airborne", "gps"))
     check_choice("--winch-mode", winch_mode, ("auto", "torque", "reel-speed"))
     check_choice("--wind-profile", wind_profile, ("none", "power", "log"))
     check_choice("--angle-model", angle_model, ("chord", "auto", "state", "line"))
@@ -162,6 +163,7 @@ def command(
     s = result.summary
     typer.echo(json.dumps({
         "output": str(paths[0]), "summary": str(paths[1]), "setup": s["setup"],
+        "setup_requested": s["setup_requested"],
         "measurements_used": s["measurements_used"], "steps": s["steps"],
         "converged_share": round(s["converged_share"], 3),
         "runtime_s": round(s["runtime_s"], 2),

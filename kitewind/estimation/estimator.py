@@ -45,8 +45,11 @@ class EstimatorOptions:
 
     Parameters
     ----------
-    setup : {"ground", "airborne", "gps"}
-        Sensor setup (paper, introduction).
+    setup : {"auto", "ground", "airborne", "gps"}
+        Sensor setup (paper, introduction). ``auto`` (default): the richest setup the log
+        has sensors for (gps with a GPS, else airborne with an accelerometer or a pitot,
+        else ground; :func:`~kitewind.estimation.setups.choose_setup`). The summary's
+        ``setup`` is the one used.
     smooth : bool
         Run the unscented RTS smoother after the forward filter.
     rate : float or None
@@ -198,7 +201,7 @@ class EstimatorOptions:
         line is nearly straight.
     """
 
-    setup: str = "ground"
+    setup: str = "auto"
     smooth: bool = True
     rate: float | None = None
     winch_mode: str = "auto"
@@ -602,6 +605,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     names = spec.CHANNEL_NAMES
     summary = {
         "setup": selection.name,
+        "setup_requested": opts.setup,
         "measurements_used": [c for c in selection.used if c in used],
         "measurements_missing": list(selection.missing),
         "used_as_inputs": list(as_inputs),

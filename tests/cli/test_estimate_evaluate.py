@@ -27,11 +27,11 @@ def test_estimate_then_evaluate(tmp_path, pointmass_flight):
     out = tmp_path / "est.parquet"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = runner.invoke(app, ["estimate", str(log_path), "-o", str(out), "--setup", "gps",
-                                  "--rate", "20"])
+        res = runner.invoke(app, ["estimate", str(log_path), "-o", str(out), "--rate", "20"])
     assert res.exit_code == 0, res.output
     printed = json.loads(res.stdout)
-    assert printed["setup"] == "gps"
+    # the default setup is the richest the log has sensors for: this one has a GPS
+    assert (printed["setup"], printed["setup_requested"]) == ("gps", "auto")
     assert out.exists() and out.with_suffix(".json").exists()
     res = runner.invoke(app, ["evaluate", str(out), "--truth", str(truth_path), "--json"])
     assert res.exit_code == 0, res.output

@@ -154,7 +154,7 @@ def test_help_reads_like_the_readme() -> None:
 
     estimate = runner.invoke(app, ["estimate", "--help"]).output
     assert "[OPTIONS] LOG" in estimate and "-o, --output OUT" in estimate
-    assert "--setup ground|airborne|gps" in estimate
+    assert "--setup auto|ground|airborne|gps" in estimate
     assert "--winch-mode auto|torque|reel-speed" in estimate
     assert "--format FORMAT" in estimate and "kitepower-csv" in estimate
     simulate = runner.invoke(app, ["simulate", "--help"]).output
@@ -163,7 +163,7 @@ def test_help_reads_like_the_readme() -> None:
     # a wrong choice is an expected failure: one line, exit 1, before any work
     bad = runner.invoke(app, ["estimate", "x.mcap", "-o", "y.parquet", "--setup", "lidar"])
     assert bad.exit_code == 1
-    assert "--setup must be one of ground, airborne, gps, not 'lidar'" in bad.output
+    assert "--setup must be one of auto, ground, airborne, gps, not 'lidar'" in bad.output
     bad = runner.invoke(app, ["demo", "--scenario", "storm"])
     assert bad.exit_code == 1 and "--scenario must be one of" in bad.output
     bad = runner.invoke(app, ["demo", "--wind-profile", "linear"])

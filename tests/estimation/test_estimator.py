@@ -20,6 +20,8 @@ RATE = 20.0  # a lower filter rate keeps these tests quick; accuracy runs use th
 
 
 def _quiet_estimate(log, **kw):
+    if "options" not in kw:
+        kw.setdefault("setup", "ground")  # the tests below were written for it
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return estimate(log, rate=RATE, **kw)
@@ -150,6 +152,32 @@ def test_setup_uses_only_what_the_log_has(pointmass_flight):
     # with the pitot, the ground force carries its model error (one weight of the line's
     # load, docs/validation.md)
     assert res.summary["force_model_error"] == 1.0
+
+
+def test_auto_setup_is_the_richest_the_log_has_sensors_for(pointmass_flight):
+    from kitewind.estimation.setups import choose_setup, resolve_setup
+
+    ground = {"tether_length", "tether_elevation", "tether_azimuth", "tether_force"}
+    assert choose_setup(ground) == "ground"
+    assert choose_setup(ground | {"airspeed"}) == "airborne"
+    assert choose_setup(ground | {"acceleration_z"}) == "airborne"
+    # a GPS without an accelerometer or a pitot (the 2025 Kitepower layout has no IMU)
+    assert choose_setup(ground | {"gps_velocity_x"}) == "gps"
+    assert choose_setup(ground | {"gps_position_x", "airspeed"}) == "gps"
+    assert resolve_setup("auto", ground | {"airspeed"}).name == "airborne"
+    with pytest.raises(ConfigurationError, match="auto, ground, airborne, gps"):
+        resolve_setup("lidar", ground)
+    # the default of estimate() and what its summary says
+    log = pointmass_flight.log
+    short = log.between(log.start, log.start + pd.Timedelta("2min"))
+    res = estimate(short, rate=RATE, smooth=False)
+    assert (res.summary["setup"], res.summary["setup_requested"]) == ("gps", "auto")
+    assert "gps_velocity_x" in res.summary["measurements_used"]
+    no_gps = FlightLog(streams={k: v for k, v in short.streams.items() if k != "gps"},
+                       site=short.site, system=short.system)
+    res = _quiet_estimate(no_gps, setup="auto", smooth=False)
+    assert (res.summary["setup"], res.summary["setup_requested"]) == ("airborne", "auto")
+    assert res.summary["measurements_missing"] == []
 
 
 def test_force_model_error_default_per_setup_and_override(pointmass_flight):

@@ -47,7 +47,7 @@ def test_anemometer_fit_recovers_the_shear_of_the_simulated_wind(uniform_and_she
     sim = uniform_and_sheared[alpha]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = estimate(sim.log, smooth=False, line_shear="anemometer")
+        res = estimate(sim.log, setup="ground", smooth=False, line_shear="anemometer")
     line = res.summary["line_shear"]
     assert line["from"].startswith("ground anemometer")
     assert res.summary["options"]["line_shear"] == "anemometer"
@@ -75,7 +75,7 @@ def test_default_line_shear_and_the_anemometer_are_in_the_summary(uniform_and_sh
     sim = uniform_and_sheared[0.3]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = estimate(sim.log, smooth=False)
+        res = estimate(sim.log, setup="ground", smooth=False)
     assert res.summary["line_shear"] == {"exponent": DEFAULT_LINE_SHEAR,
                                          "from": "default (1/7)"}
     anemometer = res.summary["anemometer"]
@@ -90,7 +90,7 @@ def test_without_an_anemometer_the_default_stays_and_is_said(uniform_and_sheared
                                     if k != "anemometer"})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = estimate(log, smooth=False, line_shear="anemometer")
+        res = estimate(log, setup="ground", smooth=False, line_shear="anemometer")
     assert res.summary["anemometer"] is None
     assert res.summary["line_shear"]["exponent"] == DEFAULT_LINE_SHEAR
     assert "no ground anemometer" in res.summary["line_shear"]["from"]
