@@ -278,7 +278,7 @@ def kite_problem(N: int, seed: int = 0):
                         np.array([0.0, 20.0, 0.0]), np.array([8.0, 0.0]),
                         c_L=0.8, c_D=0.15, c_u=0.3)
     q[km.IA] = km.model_acceleration(q, u[0], p)[0]
-    tuning = default_tuning(system.name)
+    tuning = default_tuning(system)
     Rs = tuning.measurement_std()
     rng = np.random.default_rng(seed)
     z = np.empty((N, km.NZ))

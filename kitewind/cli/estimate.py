@@ -53,8 +53,9 @@ def command(
         help="Roughness length z0 of the log-law profile [m].")] = 0.03,
     tuning: Annotated[Path | None, typer.Option(
         "--tuning", metavar="FILE",
-        help="Filter tuning (process and sensor noise) YAML/JSON file; default the system's "
-             "(keys: kitewind.estimation.tuning).")] = None,
+        help="Filter tuning (process and sensor noise) YAML/JSON file; default the system "
+             "preset's, or for another system its topology's (with a suspended control unit "
+             "the Kitepower preset's; keys: kitewind.estimation.tuning).")] = None,
     angle_model: Annotated[str, typer.Option(
         "--angle-model", metavar="auto|chord|state|line",
         help="Model of the tether angles: auto (default) picks by the log's angle source: "

@@ -760,7 +760,7 @@ def _result_profile(profile: dict) -> dict | None:
 
 
 def _resolve_tuning(given: Tuning | dict | str | Path | None, system: System) -> Tuning:
-    base = default_tuning(system.name)
+    base = default_tuning(system)
     if given is None:
         return base
     if isinstance(given, Tuning):

@@ -2,7 +2,8 @@
 
 Tuning is not hardware: a :class:`~kitewind.data_formats.systems.System` says what the kite
 is, a :class:`Tuning` how much the filter trusts its model and each sensor. Defaults exist
-per system preset (:data:`PRESETS`); a user gives a YAML/JSON file with the keys of
+per system preset (:data:`PRESETS`), and a system that is no preset gets its topology's
+(:func:`default_tuning`); a user gives a YAML/JSON file with the keys of
 :class:`Tuning` (``kitewind estimate --tuning FILE``) or keyword overrides.
 
 Keys
@@ -35,7 +36,7 @@ from ..exceptions import ConfigurationError
 from ..model import spec
 
 __all__ = ["DEFAULT_PROCESS_NOISE", "DEFAULT_SENSOR_NOISE", "PAPER_PROCESS_NOISE", "PRESETS",
-           "Tuning", "default_tuning", "load_tuning"]
+           "SUSPENDED_CONTROL_UNIT_PRESET", "Tuning", "default_tuning", "load_tuning"]
 
 #: Sensor standard deviations of the paper's table (SI units; angles in rad).
 DEFAULT_SENSOR_NOISE: dict[str, float] = {
@@ -207,9 +208,33 @@ PRESETS: dict[str, Tuning] = {
 }
 
 
-def default_tuning(system_name: str) -> Tuning:
-    """The default tuning of a system (the preset's, else kitewind's defaults)."""
-    return PRESETS.get(system_name, Tuning())
+#: The preset whose tuning a system that is no preset gets when it has a suspended control
+#: unit (``kcu_mass > 0``): the Kitepower topology's logs take their angles and distance
+#: from the kite's GPS, and the point mass does not model the unit swinging below the wing.
+SUSPENDED_CONTROL_UNIT_PRESET = "kitepower-v3"
+
+
+def default_tuning(system: Any) -> Tuning:
+    """The default tuning of a system.
+
+    Parameters
+    ----------
+    system : System or str
+        The system, or a preset name. A preset gets its own tuning; any other system the
+        tuning of its topology: a system with a suspended control unit (``kcu_mass > 0``)
+        the Kitepower preset's (:data:`SUSPENDED_CONTROL_UNIT_PRESET`), else kitewind's
+        defaults. A system file that copies a preset under another name (the same kite
+        with other masses, say) is tuned as the preset's topology, not as the EK30: by
+        name alone it would get the EK30's tuning, 0.2 m/s further off on the simulated
+        Kitepower topology (docs/validation.md, item 20).
+    """
+    name = system if isinstance(system, str) else str(system.name)
+    if name in PRESETS:
+        return PRESETS[name]
+    if not isinstance(system, str) and float(getattr(system, "kcu_mass", 0.0) or 0.0) > 0:
+        base = PRESETS[SUSPENDED_CONTROL_UNIT_PRESET]
+        return replace(base, name=f"{base.name}, for a system with a suspended control unit")
+    return Tuning()
 
 
 def load_tuning(path: str | Path, *, base: Tuning | None = None) -> Tuning:
