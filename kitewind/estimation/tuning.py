@@ -27,13 +27,16 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 
 from ..exceptions import ConfigurationError
 from ..model import spec
+
+if TYPE_CHECKING:
+    from ..data_formats.systems import System
 
 __all__ = ["DEFAULT_PROCESS_NOISE", "DEFAULT_SENSOR_NOISE", "PAPER_PROCESS_NOISE", "PRESETS",
            "SUSPENDED_CONTROL_UNIT_PRESET", "Tuning", "default_tuning", "load_tuning"]
@@ -214,7 +217,7 @@ PRESETS: dict[str, Tuning] = {
 SUSPENDED_CONTROL_UNIT_PRESET = "kitepower-v3"
 
 
-def default_tuning(system: Any) -> Tuning:
+def default_tuning(system: System | str) -> Tuning:
     """The default tuning of a system.
 
     Parameters
@@ -231,7 +234,7 @@ def default_tuning(system: Any) -> Tuning:
     name = system if isinstance(system, str) else str(system.name)
     if name in PRESETS:
         return PRESETS[name]
-    if not isinstance(system, str) and float(getattr(system, "kcu_mass", 0.0) or 0.0) > 0:
+    if not isinstance(system, str) and system.kcu_mass > 0:
         base = PRESETS[SUSPENDED_CONTROL_UNIT_PRESET]
         return replace(base, name=f"{base.name}, for a system with a suspended control unit")
     return Tuning()
