@@ -18,6 +18,14 @@ def _write_head(flight, minutes: int, path) -> None:
     write_mcap(log.between(log.start, log.start + pd.Timedelta(minutes=minutes)), path)
 
 
+def _estimate(log_path, out, *options: str):
+    """``kitewind estimate LOG -o OUT --rate 20 [options]``, its warnings silenced."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return CliRunner().invoke(app, ["estimate", str(log_path), "-o", str(out),
+                                        "--rate", "20", *options])
+
+
 def test_estimate_then_evaluate(tmp_path, pointmass_flight):
     log_path = tmp_path / "flight.mcap"
     truth_path = tmp_path / "truth.parquet"
@@ -25,9 +33,7 @@ def test_estimate_then_evaluate(tmp_path, pointmass_flight):
     pointmass_flight.truth.reset_index().to_parquet(truth_path)
     runner = CliRunner()
     out = tmp_path / "est.parquet"
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = runner.invoke(app, ["estimate", str(log_path), "-o", str(out), "--rate", "20"])
+    res = _estimate(log_path, out)
     assert res.exit_code == 0, res.output
     printed = json.loads(res.stdout)
     # the default setup is the richest the log has sensors for: this one has a GPS
@@ -85,10 +91,7 @@ def test_estimate_lets_go_of_the_log_before_the_filter(tmp_path, pointmass_fligh
 
     monkeypatch.setattr(kitewind.data_formats, "read_log", reading)
     monkeypatch.setattr(estimator, "_run", running)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = CliRunner().invoke(app, ["estimate", str(log_path), "-o",
-                                       str(tmp_path / "est.parquet"), "--rate", "20"])
+    res = _estimate(log_path, tmp_path / "est.parquet")
     assert res.exit_code == 0, res.output
     assert alive_at_filter == [False]
 
@@ -100,11 +103,7 @@ def test_estimate_line_shear_option(tmp_path, pointmass_flight):
     assert res.stderr.count("\n") == 1 and "--line-shear" in res.stderr
     log_path = tmp_path / "flight.mcap"
     _write_head(pointmass_flight, 3, log_path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = CliRunner().invoke(app, ["estimate", str(log_path), "-o",
-                                       str(tmp_path / "est.parquet"), "--rate", "20",
-                                       "--no-smooth", "--line-shear", "0.2"])
+    res = _estimate(log_path, tmp_path / "est.parquet", "--no-smooth", "--line-shear", "0.2")
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["line_shear"] == {"exponent": 0.2, "from": "given"}
 
@@ -126,10 +125,7 @@ def test_estimate_says_where_the_filter_lost_the_kite(tmp_path, pointmass_flight
         return out
 
     monkeypatch.setattr(estimator, "_run", lose_once)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = CliRunner().invoke(app, ["estimate", str(log_path), "-o",
-                                       str(tmp_path / "est.parquet"), "--rate", "20"])
+    res = _estimate(log_path, tmp_path / "est.parquet")
     assert res.exit_code == 0, res.output
     (r,) = json.loads(res.stdout)["restarts"]
     assert r["restarted"] is not None
