@@ -76,8 +76,8 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
 
     The bar is drawn only when stderr is a terminal and ``enabled``; otherwise the callback
     does nothing, so logs and CI output stay clean. A ``done`` below the last one starts a
-    new run (``kitewind estimate --line-shear anemometer`` estimates up to three times): the
-    bar is closed and a new one drawn. (A run of one chunk, whose first call is already
+    new run (a caller that estimates more than once): the bar is closed and a new one
+    drawn. (A run of one chunk, whose first call is already
     ``done == total``, leaves the full bar as it is.)
     """
     if not enabled or not sys.stderr.isatty():

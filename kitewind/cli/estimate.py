@@ -79,11 +79,10 @@ def command(
     line_shear: Annotated[str | None, typer.Option(
         "--line-shear", metavar="ALPHA|anemometer",
         help="One-wind model: the power-law exponent of the wind along the line below the "
-             "kite (default 1/7 = 0.143), or 'anemometer' to fit it from the ground anemometer and "
-             "the estimate's wind, estimating again until it settles (up to three "
-             "estimates, each with its own progress bar). A line seen at a ground angle "
-             "sensor turns with its drag, so there it moves the wind (docs/validation.md, "
-             "item 15).")] = None,
+             "kite. Default 'anemometer': at every step the power law through the ground "
+             "anemometer (its 2-min mean) and the wind at the kite; 1/7 = 0.143 when the "
+             "log has no anemometer. A line seen at a ground angle sensor turns with its "
+             "drag, so there it moves the wind (docs/validation.md, items 15 and 22).")] = None,
     force_model_error: Annotated[float | None, typer.Option(
         "--force-model-error", metavar="K", min=0.0,
         help="What the model misses of the ground force, as a share of the weight the line "
@@ -170,8 +169,7 @@ def command(
         "runtime_s": round(s["runtime_s"], 2),
         "state_layout": s["state_layout"][14:],
         "wind_profile": s["wind_profile"],
-        **({"line_shear": {k: s["line_shear"][k] for k in ("exponent", "from")}}
-           if line_shear is not None else {}),
+        "line_shear": {k: s["line_shear"][k] for k in ("exponent", "from")},
         **({"gps_velocity_bias": s["gps_velocity_bias"]}
            if s.get("gps_velocity_bias") is not None else {}),
         **({"restarts": s["restarts"]} if s.get("restarts") else {}),

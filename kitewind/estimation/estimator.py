@@ -28,7 +28,7 @@ from ._memory import paged_rows, release_freed_memory, release_mapped, scratch_a
 from .converged import converged_flags
 from .flying import FLYING_STREAMS, find_flying, start_under_tension
 from .gps_velocity import VelocityBias, velocity_bias
-from .problem import FilterProblem, build_problem, problem_streams
+from .problem import ANEMOMETER_WINDOW, FilterProblem, build_problem, problem_streams
 from .results import EstimateResult, wind_vector_from
 from .setups import resolve_setup
 from .smoother import run_smoother
@@ -156,15 +156,15 @@ class EstimatorOptions:
         The power-law exponent of the wind along the line below the kite in the one-wind
         model (``wind_profile="none"``; with a profile the line follows its exponent): the
         wind at the fraction ``s`` of the line is ``s**line_shear`` times the wind at the
-        kite, and the line's drag follows it. None (default): 1/7. A number: that exponent
-        (a site's shear from a met mast or lidar). ``"anemometer"``: estimated with 1/7,
-        then again with the exponent of the power law through the ground anemometer's mean
-        and the estimate's mean wind at the kite's height, until it settles (at most three
-        estimates, and the log stays in memory until the last; without an anemometer the
-        default stays, and the summary says so; :func:`anemometer_line_shear`). A line seen
-        at a ground angle sensor turns with its drag, so there this assumption moves the
-        wind: 0.2-0.6 m/s per 0.14 of exponent on the rigid-body EK30, more in a stronger
-        wind (docs/validation.md, item 15).
+        kite, and the line's drag follows it. None (default) or ``"anemometer"``: at every
+        step (and sigma point) the power law through the ground anemometer's speed (its
+        centred mean over :data:`~kitewind.estimation.problem.ANEMOMETER_WINDOW`) at its
+        height and the wind at the kite, clipped to 0 .. 0.5; 1/7 where the log has no
+        anemometer (or no anemometer height), and the summary says so. A number: that
+        exponent at every step (a site's shear from a met mast or lidar). A line seen at a
+        ground angle sensor turns with its drag, so there this assumption moves the wind:
+        0.2-0.6 m/s per 0.14 of exponent on the rigid-body EK30, more in a stronger wind
+        (docs/validation.md, items 15 and 22).
     depower_states : bool or None
         When the log has a depower input, estimate the change of c_L and c_D from powered to
         fully depowered as two more states, so that the coefficients follow the depower
@@ -251,19 +251,16 @@ FORCE_MODEL_ERROR_WITH_PITOT = 1.0
 
 #: The one-wind model's shear of the wind along the line below the kite (``line_shear``).
 DEFAULT_LINE_SHEAR = 1.0 / 7.0
-#: The range an exponent fitted from the ground anemometer is clipped to.
+#: The range an exponent fitted from the ground anemometer is clipped to (the model clips
+#: its per-step exponent to the same range).
 LINE_SHEAR_RANGE = (0.0, 0.5)
-#: ``line_shear="anemometer"`` estimates again until the fitted exponent moves by less
-#: than this, with at most this many estimates in all.
-LINE_SHEAR_TOLERANCE = 0.01
-LINE_SHEAR_ESTIMATES = 3
 
 
 def _line_shear(opts: EstimatorOptions) -> tuple[float | str, str]:
     """The line's shear exponent (or ``"anemometer"``) and where it comes from."""
     value = opts.line_shear
     if value is None:
-        return DEFAULT_LINE_SHEAR, "default (1/7)"
+        return "anemometer", "default"
     if opts.wind_profile != "none":
         raise ConfigurationError(
             "line_shear is the one-wind model's: with a wind profile the line follows the "
@@ -275,7 +272,7 @@ def _line_shear(opts: EstimatorOptions) -> tuple[float | str, str]:
         if value != "anemometer":
             raise ConfigurationError(
                 f"line_shear must be an exponent or 'anemometer', got {value!r}")
-        return value, "ground anemometer"
+        return value, "asked"
     try:
         exponent = float(value)
     except (TypeError, ValueError):
@@ -318,53 +315,6 @@ def anemometer_line_shear(result: EstimateResult) -> dict | None:
     return {"exponent": float(min(max(raw, lo), hi)), "fitted_exponent": raw,
             "kite_wind_speed": speed, "kite_height_m": height,
             "anemometer_speed": float(anemometer["mean_speed"]), "anemometer_height_m": z_a}
-
-
-def _estimate_line_shear_from_anemometer(log: FlightLog, *, system: System | None,
-                                         progress: ProgressCallback | None,
-                                         opts: EstimatorOptions) -> EstimateResult:
-    """``line_shear="anemometer"``: estimate with 1/7, fit the exponent, estimate again.
-
-    The fit rests on the estimate's wind, which the assumed exponent moves, so it is
-    repeated until the exponent changes by less than :data:`LINE_SHEAR_TOLERANCE`, at most
-    :data:`LINE_SHEAR_ESTIMATES` estimates in all (a step takes about 85 % of the difference
-    off on the rigid-body EK30 in a uniform wind: 1/7 -> 0.02-0.03).
-    When the first fit is within the tolerance of 1/7 the first estimate is the result.
-    """
-    exponent = DEFAULT_LINE_SHEAR
-    result = estimate(log, system=system, progress=progress,
-                      options=replace(opts, line_shear=None))
-    runtime = result.summary["runtime_s"]
-    tried = []
-    while True:
-        fit = anemometer_line_shear(result)
-        if fit is None:
-            break
-        tried.append({"exponent": exponent, "fitted": fit["exponent"],
-                      "mean_nis_per_dof": result.summary["mean_nis_per_dof"],
-                      "converged_share": result.summary["converged_share"]})
-        if (abs(fit["exponent"] - exponent) < LINE_SHEAR_TOLERANCE
-                or len(tried) >= LINE_SHEAR_ESTIMATES):
-            break
-        exponent = fit["exponent"]
-        del result  # its arrays (or scratch file) are not needed while the next one runs
-        result = estimate(log, system=system, progress=progress,
-                          options=replace(opts, line_shear=exponent))
-        runtime += result.summary["runtime_s"]
-    if fit is None and not tried:
-        result.summary["line_shear"] = {
-            "exponent": DEFAULT_LINE_SHEAR,
-            "from": "default (1/7): no ground anemometer reading, or nothing converged"}
-    else:
-        how = ("ground anemometer: the power law through its mean and the estimate's mean "
-               "wind at the kite")
-        if fit is None:
-            how += " (the last estimate gave no fit: nothing converged above the anemometer)"
-        result.summary["line_shear"] = {"from": how, **(fit or {}), "exponent": exponent,
-                                        "estimates": tried}
-    result.summary["runtime_s"] = runtime
-    result.summary["options"]["line_shear"] = "anemometer"
-    return result
 
 
 def _radial_speed_offset(opts: EstimatorOptions, used: tuple[str, ...], mode: str,
@@ -433,9 +383,6 @@ def estimate(log: FlightLog, *, system: System | None = None,
     if opts.scratch_folder is not None and not Path(opts.scratch_folder).is_dir():
         raise ConfigurationError(f"scratch_folder {opts.scratch_folder}: no such folder")
     line_shear, line_shear_from = _line_shear(opts)
-    if line_shear == "anemometer":
-        return _estimate_line_shear_from_anemometer(log, system=system, progress=progress,
-                                                    opts=opts)
     system = system or log.system
     site, source, log_format = log.site, log.source, log.format
     tuning = _resolve_tuning(opts.tuning, system)
@@ -479,6 +426,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
                      radial=_radial_speed_offset(opts, selection.used, mode, system))
     profile = _profile_settings(opts, timeline, seg)
     anemometer = _anemometer_mean(timeline, seg, site.anemometer_height)
+    line_anemometer = (line_shear == "anemometer" and opts.wind_profile == "none"
+                       and anemometer is not None)
     # from here on only the filter problem and the start-up read the timeline: let go of
     # the streams they do not (a ground setup's GPS, pitot and accelerometer; 275 MiB on a
     # 10-hour, 100 Hz day, docs/performance.md)
@@ -493,7 +442,10 @@ def estimate(log: FlightLog, *, system: System | None = None,
                          reference_height=profile["reference_height_m"],
                          profile_law=profile["model_law"],
                          roughness_length=opts.roughness_length,
-                         line_shear_exponent=line_shear,
+                         line_shear_exponent=(DEFAULT_LINE_SHEAR if line_shear == "anemometer"
+                                              else line_shear),
+                         line_anemometer_height=(float(site.anemometer_height)
+                                                 if line_anemometer else 0.0),
                          gravity_roll=(float(opts.gravity_roll)
                                        if _fixed_gravity_roll(opts) else 0.0))
     # A ground-measured line sags and lags behind the kite. Fed straight into the filter
@@ -639,9 +591,8 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "gps_velocity_bias": (None if vbias is None else {
             **vbias.to_dict(), "subtracted": bool(opts.gps_velocity_bias)}),
         "wind_profile": {k: v for k, v in profile.items() if k != "model_law"},
-        "line_shear": ({"exponent": line_shear, "from": line_shear_from}
-                       if opts.wind_profile == "none"
-                       else {"exponent": None, "from": "the wind profile's exponent"}),
+        "line_shear": _line_shear_summary(opts, line_shear, line_shear_from,
+                                          line_anemometer),
         "anemometer": anemometer,
         "tuning": tuning.to_dict(),
         "site": site.to_dict(),
@@ -650,11 +601,18 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "options": {k: v for k, v in opts.__dict__.items()
                     if k not in ("initial_wind", "tuning", "scratch_folder")},
     }
-    return EstimateResult(time=timeline.time, mean=mean, std=std, nis=nis, dof=dof,
-                          converged=converged, x_axis_azimuth=site.x_axis_azimuth,
-                          summary=summary, filter_mean=fmean, filter_std=fstd,
-                          filter_converged=fconverged, state_names=layout.names,
-                          profile=_result_profile(profile))
+    result = EstimateResult(time=timeline.time, mean=mean, std=std, nis=nis, dof=dof,
+                            converged=converged, x_axis_azimuth=site.x_axis_azimuth,
+                            summary=summary, filter_mean=fmean, filter_std=fstd,
+                            filter_converged=fconverged, state_names=layout.names,
+                            profile=_result_profile(profile))
+    if line_anemometer:
+        # the per-step law's flight-mean counterpart, for the record
+        fit = anemometer_line_shear(result)
+        summary["line_shear"].update(
+            {"exponent": None if fit is None else fit["exponent"]}
+            | ({} if fit is None else {k: v for k, v in fit.items() if k != "exponent"}))
+    return result
 
 
 # --------------------------------------------------------------------------- pieces
@@ -750,6 +708,22 @@ def _anemometer_mean(timeline: Timeline, seg: slice, height: float | None) -> di
     if values.size == 0:
         return None
     return {"height_m": float(height), "mean_speed": float(values.mean())}
+
+
+def _line_shear_summary(opts: EstimatorOptions, line_shear: float | str, how: str,
+                        line_anemometer: bool) -> dict:
+    """The summary's ``line_shear``: the line's exponent and where it came from."""
+    if opts.wind_profile != "none":
+        return {"exponent": None, "from": "the wind profile's exponent"}
+    if line_anemometer:
+        return {"exponent": None, "per_step": True,
+                "from": (f"ground anemometer ({how}): at every step the power law through its "
+                         f"{ANEMOMETER_WINDOW:g}-s mean and the wind at the kite; the exponent "
+                         f"is that law through the flight's means")}
+    if line_shear == "anemometer":
+        return {"exponent": DEFAULT_LINE_SHEAR,
+                "from": "default (1/7): the log has no ground anemometer reading or height"}
+    return {"exponent": line_shear, "from": how}
 
 
 def _result_profile(profile: dict) -> dict | None:

@@ -33,7 +33,12 @@ __all__ = ["FilterProblem", "INPUT_STREAMS", "MODEL_FUNCTIONS", "build_inputs",
 #: The timeline streams :func:`build_inputs` reads (it refuses any other).
 INPUT_STREAMS: tuple[str, ...] = ("steering_input", "tether_length", "kite_distance",
                                   "tether_reelout_speed", "winch_torque", "tether_force_main",
-                                  "tether_force", "depower_input")
+                                  "tether_force", "depower_input", "ground_wind_speed")
+
+#: The centred moving mean [s] of the ground anemometer's speed that the one-wind model's
+#: line takes its power law through (``U_ANEMOMETER``; the line integrates the wind over
+#: minutes of drag, not the anemometer's gusts).
+ANEMOMETER_WINDOW = 120.0
 
 #: The model functions handed to the filter: the allocation-free variants, and ``fx`` takes
 #: the inputs at the time of the state it returns (:mod:`kitewind.model`).
@@ -169,8 +174,20 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
     return np.convolve(padded, kernel, mode="valid")
 
 
+def _moving_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """:func:`_smooth`'s centred mean (edges padded with the end values) from cumulative
+    sums: O(n) for the long windows (minutes at 100 Hz) where a convolution is O(n w)."""
+    if window <= 1:
+        return values
+    pad = window // 2
+    padded = np.pad(np.asarray(values, dtype=float), (pad, window - 1 - pad), mode="edge")
+    c = np.concatenate(([0.0], np.cumsum(padded)))
+    return (c[window:] - c[:-window]) / window
+
+
 def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
-                 kcu_distance: float = 0.0, dtype: Any = np.float64) -> np.ndarray:
+                 kcu_distance: float = 0.0, dtype: Any = np.float64,
+                 anemometer_window: float = 0.0) -> np.ndarray:
     """Model inputs ``u`` (N, NU) in the layout of :mod:`kitewind.model` (``U_*``).
 
     Inputs are interpolated over gaps (they drive the model, they are not measurements):
@@ -180,6 +197,9 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
     distance: on a sagging or slack line the drum length differs from it by metres (+17.6 m
     mean, 2.1 m std on a 2025 V3 flight, Kitepower's own analysis), and pinning the kite to
     the drum length would put it on the wrong sphere.
+
+    With ``anemometer_window > 0`` [s] the ground anemometer's speed, as a centred moving mean
+    over that window, is the input ``U_ANEMOMETER`` (NaN without one, or with the window 0).
 
     Each column is computed in float64 and stored in ``dtype`` (float32 for a long log: half
     the memory; the filter computes in float64), one column at a time, so that no more than
@@ -246,6 +266,11 @@ def build_inputs(timeline: Timeline, seg: slice, *, mode: str,
     u[:, kite_model.U_SAG_ELEVATION] = np.nan
     u[:, kite_model.U_SAG_AZIMUTH] = np.nan
     u[:, kite_model.U_ANGLE_STD] = np.nan
+    anemometer = get("ground_wind_speed") if anemometer_window > 0.0 else None
+    u[:, kite_model.U_ANEMOMETER] = (
+        np.nan if anemometer is None
+        else _moving_mean(anemometer, max(int(round(anemometer_window / dt)), 1)))
+    del anemometer
     return u
 
 
@@ -350,8 +375,10 @@ def build_problem(timeline: Timeline, seg: slice, *, used: tuple[str, ...], mode
         # measurements they would carry no information (and fake NIS degrees of freedom)
         as_inputs = tuple(c for c in ("tether_length", "tether_reelout_speed") if c in used)
         used = tuple(c for c in used if c not in as_inputs)
+    line_anemometer = float((model_options or {}).get("line_anemometer_height", 0.0)) > 0.0
     u = build_inputs(timeline, seg, mode=mode,
-                     kcu_distance=float(getattr(system, "kcu_distance", 0.0)), dtype=dtype)
+                     kcu_distance=float(getattr(system, "kcu_distance", 0.0)), dtype=dtype,
+                     anemometer_window=ANEMOMETER_WINDOW if line_anemometer else 0.0)
     release: frozenset[str] = frozenset()
     if keep is not None:
         release = frozenset(timeline.values) - frozenset(keep)

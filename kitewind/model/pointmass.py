@@ -20,13 +20,17 @@ index      names                                   meaning
 ``ICU``    ``c_u``                                 roll angle per unit steering [rad]
 =========  =====================================  ======================================
 
-Input ``u`` (``NU = 6``), sampled at the time of the state ``fx`` returns / ``hx`` measures
--------------------------------------------------------------------------------------------
+Input ``u`` (``NU``), sampled at the time of the state ``fx`` returns / ``hx`` measures
+-------------------------------------------------------------------------------------
 ``U_STEERING`` steering input (-1 full left .. 1 full right) [-];
 ``U_LENGTH`` tether length ``L`` [m]; ``U_REELOUT_SPEED`` ``dL/dt`` [m/s];
 ``U_REELOUT_ACCELERATION`` ``d2L/dt2`` [m/s^2]; ``U_TORQUE`` braking torque at the drum
 ``T`` [N m] (positive opposes reel-out, as ``winch_torque`` in the nomenclature);
-``U_MODE`` ``MODE_REEL_SPEED`` (0) or ``MODE_TORQUE`` (1).
+``U_MODE`` ``MODE_REEL_SPEED`` (0) or ``MODE_TORQUE`` (1); ``U_ANGLE_TENSION``,
+``U_DEPOWER``, ``U_SAG_ELEVATION``, ``U_SAG_AZIMUTH``, ``U_ANGLE_STD`` (their builders'
+docstrings); ``U_ANEMOMETER`` the ground anemometer's speed, smoothed [m/s] (with
+``P_ANEMOMETER_HEIGHT > 0`` the one-wind model's line takes the power law through it and
+the wind at the kite; NaN: the fixed ``P_LINE_SHEAR``).
 Inputs a mode does not use may be NaN. In reel-speed mode a NaN length or speed skips the
 projection for that step (a missing sample).
 
@@ -181,8 +185,9 @@ __all__ = [
     "P_AREA", "P_DRUM_INERTIA", "P_DRUM_RADIUS", "P_GRAVITY", "P_KITE_MASS", "P_KITE_VOLUME",
     "P_RHO", "P_TETHER_CD", "P_TETHER_DIAMETER", "P_TETHER_DRAG_NORMAL",
     "P_TETHER_DRAG_WEIGHTING", "P_TETHER_MU", "P_TETHER_SAG", "P_ANGLE_MODEL", "P_FORCE_MODEL",
-    "P_KCU_DRAG_AREA", "P_KCU_DISTANCE", "P_I_SHEAR", "P_I_VEER", "P_I_SCALE", "P_ZREF",
-    "U_ANGLE_STD", "U_ANGLE_TENSION", "U_DEPOWER", "U_LENGTH", "U_SAG_AZIMUTH",
+    "P_ANEMOMETER_HEIGHT", "P_KCU_DRAG_AREA", "P_KCU_DISTANCE", "P_I_SHEAR", "P_I_VEER",
+    "P_I_SCALE", "P_ZREF",
+    "U_ANEMOMETER", "U_ANGLE_STD", "U_ANGLE_TENSION", "U_DEPOWER", "U_LENGTH", "U_SAG_AZIMUTH",
     "U_SAG_ELEVATION", "U_MODE", "U_REELOUT_ACCELERATION", "U_REELOUT_SPEED",
     "U_STEERING", "U_TORQUE",
     "Z_ACCELERATION", "Z_AIRSPEED_SQUARED", "Z_AZIMUTH", "Z_ELEVATION", "Z_FORCE",
@@ -224,11 +229,12 @@ U_DEPOWER = 7
 U_SAG_ELEVATION = 8
 U_SAG_AZIMUTH = 9
 U_ANGLE_STD = 10
-NU = 11
+U_ANEMOMETER = 11
+NU = 12
 INPUT_NAMES: tuple[str, ...] = (
     "steering_input", "tether_length", "tether_reelout_speed", "tether_reelout_acceleration",
     "winch_torque", "winch_mode", "angle_line_tension", "depower", "sag_elevation",
-    "sag_azimuth", "angle_model_std",
+    "sag_azimuth", "angle_model_std", "ground_wind_speed",
 )
 MODE_REEL_SPEED = 0.0
 MODE_TORQUE = 1.0
@@ -273,7 +279,8 @@ P_POW_EXPONENT = 36
 P_POW0 = 37
 P_FORCE_MODEL_ERROR = 42
 P_I_RADIAL = 43
-NP = 44
+P_ANEMOMETER_HEIGHT = 44
+NP = 45
 PARAMETER_NAMES: tuple[str, ...] = (
     "air_density", "kite_area", "kite_mass", "kite_volume", "tether_mass_per_length",
     "tether_diameter", "tether_drag_coefficient", "drum_inertia", "drum_radius", "gravity",
@@ -285,7 +292,7 @@ PARAMETER_NAMES: tuple[str, ...] = (
     "index_steering_offset", "line_shear_exponent", "index_gravity_roll",
     "gravity_roll_fixed", "pitot_distance", "line_veer", "line_power_exponent",
     "line_power_0", "line_power_1", "line_power_2", "line_power_3", "line_power_4",
-    "force_model_error", "index_radial_speed_offset",
+    "force_model_error", "index_radial_speed_offset", "line_anemometer_height",
 )
 assert len(PARAMETER_NAMES) == NP
 #: Backwards-compatible name of the ground-angle model switch.
@@ -321,6 +328,8 @@ _GL_W = np.array([0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
                   0.4786286704993665, 0.2369268850561891])
 _QUAD_S = 0.5 * (_GL_X + 1.0)
 _QUAD_W = 0.5 * _GL_W
+#: ``ln s`` at the nodes: an exponent other than the tabled one costs an ``exp`` per node
+_QUAD_LNS = np.log(_QUAD_S)
 # the line-shear table P_POW0.. holds one factor per quadrature node
 assert P_POW0 + _QUAD_S.shape[0] == P_FORCE_MODEL_ERROR
 
@@ -429,7 +438,7 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
             if tab:
                 fw = p[P_POW0 + i]
             else:
-                fw = s**line_shear if sheared else 1.0
+                fw = math.exp(line_shear * _QUAD_LNS[i]) if sheared else 1.0
             u0 = fw * w0 - s * v0
             u1 = fw * w1 - s * v1
             u2 = fw * w2 - s * v2
@@ -528,21 +537,33 @@ def _coefficients(q, u, p):
 
 
 @numba.njit(cache=True)
-def _profile(q, z, p):
+def _profile(q, z, p, u_a=math.nan):
     """Wind at height ``z`` from the state's wind (at the reference height) and profile.
 
     Returns ``(w0, w1, line_shear)``: the horizontal wind at ``z`` and the power-law exponent
     of the wind along the line below it (the log law's local exponent ``1 / ln(z / z0)``).
     Without profile states and with ``P_SHEAR_FIXED = 0`` the wind at the kite is the state's
     (one wind for the whole sphere, as in the paper), while the line below it still sees
-    a sheared wind, ``P_LINE_SHEAR`` (the wind near the ground is weaker: its drag on the
-    line is).
+    a sheared wind (the wind near the ground is weaker: its drag on the line is): the power
+    law through the ground anemometer's speed ``u_a`` at ``P_ANEMOMETER_HEIGHT`` and the
+    wind at the kite when both are given (clipped to 0 .. 0.5; the kite at least twice the
+    anemometer's height), else the fixed ``P_LINE_SHEAR``.
     """
     wx = q[_IW0]
     wy = q[_IW0 + 1]
     i = int(p[P_I_SHEAR])
     alpha = q[i] if i >= 0 else p[P_SHEAR_FIXED]
     line = alpha if i >= 0 or alpha != 0.0 else p[P_LINE_SHEAR]
+    za = p[P_ANEMOMETER_HEIGHT]
+    if i < 0 and alpha == 0.0 and za > 0.0 and u_a > 0.5 and z > 2.0 * za:
+        # the line's wind: the power law through the anemometer and the wind at the kite
+        wk = math.sqrt(wx * wx + wy * wy)
+        if wk > 0.5:
+            line = math.log(wk / u_a) / math.log(z / za)
+            if line < 0.0:
+                line = 0.0
+            elif line > 0.5:
+                line = 0.5
     i = int(p[P_I_VEER])
     veer = q[i] if i >= 0 else 0.0
     zz = z if z > 1.0 else 1.0
@@ -626,7 +647,7 @@ def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, 
         if tab:
             fw = p[P_POW0 + i]
         else:
-            fw = s**line_shear if sheared else 1.0
+            fw = math.exp(line_shear * _QUAD_LNS[i]) if sheared else 1.0
         if turn != 0.0:
             # below the end the wind has turned less: back by turn (1 - s), counter-clockwise
             d = turn * (1.0 - s)
@@ -712,7 +733,7 @@ def _step(q, u, p, dt, out):
                 v0 += dv * rx
                 v1 += dv * ry
                 v2 += dv * rz
-    w0, w1, shear = _profile(q, x2, p)
+    w0, w1, shear = _profile(q, x2, p, u[U_ANEMOMETER])
     c_l, c_d = _coefficients(q, u, p)
     a0, a1, a2, lam, va2 = _acceleration(x0, x1, x2, v0, v1, v2, w0, w1, 0.0, c_l, c_d,
                                          q[ICU], _steering(q, u, p), u[U_REELOUT_ACCELERATION],
@@ -785,7 +806,7 @@ def fx(q, u, p, dt):
 @numba.njit(cache=True)
 def hx_into(q, u, p, out):
     """All ``NZ`` measurements of state ``q`` with inputs ``u``, written into ``out``."""
-    w0, w1, shear = _profile(q, q[_IX0 + 2], p)
+    w0, w1, shear = _profile(q, q[_IX0 + 2], p, u[U_ANEMOMETER])
     c_l, c_d = _coefficients(q, u, p)
     a0, a1, a2, lam, va2 = _acceleration(q[_IX0], q[_IX0 + 1], q[_IX0 + 2], q[_IV0],
                                          q[_IV0 + 1], q[_IV0 + 2], w0, w1, 0.0,
@@ -824,7 +845,7 @@ def _line_turn_full(q, u, lam, p):
     rx = x0 / r
     ry = x1 / r
     rz = x2 / r
-    w0, w1, shear = _profile(q, x2, p)
+    w0, w1, shear = _profile(q, x2, p, u[U_ANEMOMETER])
     length = _line_length(r, p)
     k = length / r  # the kite's velocity and acceleration scaled to the line's end
     g0, g1, g2, d_ee, d_aa, d_ea = _line_loads(
@@ -876,7 +897,7 @@ def _write_measurements(q, u, lam, va2, p, out):
     rz = x2 / r
     force = lam
     if p[P_FORCE_MODEL] > 0.5:
-        w0, w1, shear = _profile(q, x2, p)
+        w0, w1, shear = _profile(q, x2, p, u[U_ANEMOMETER])
         length = _line_length(r, p)
         k = length / r  # the kite's velocity and acceleration scaled to the line's end
         g0, g1, g2 = _line_ground_load(rx, ry, rz, length, k * v0, k * v1, k * v2,
@@ -936,7 +957,7 @@ def _write_measurements(q, u, lam, va2, p, out):
     if dp > 0.0:
         # the pitot hangs on the line dp below the wing: the line turns about the ground
         # station, so its crosswind speed there is (r - dp) / r of the wing's
-        w0, w1, shear = _profile(q, x2 - dp * rz, p)
+        w0, w1, shear = _profile(q, x2 - dp * rz, p, u[U_ANEMOMETER])
         vr = rx * v0 + ry * v1 + rz * v2
         k = dp / r
         b0 = w0 - (v0 - k * (v0 - vr * rx))
@@ -983,7 +1004,7 @@ def model_acceleration(q, u, p):
 
     Returns ``(a, lambda)``; use it to make a state's acceleration consistent.
     """
-    w0, w1, shear = _profile(q, q[_IX0 + 2], p)
+    w0, w1, shear = _profile(q, q[_IX0 + 2], p, u[U_ANEMOMETER])
     c_l, c_d = _coefficients(q, u, p)
     a0, a1, a2, lam, va2 = _acceleration(q[_IX0], q[_IX0 + 1], q[_IX0 + 2], q[_IV0],
                                          q[_IV0 + 1], q[_IV0 + 2], w0, w1, 0.0,
@@ -1047,7 +1068,8 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
                     force_model_error: float = 0.0,
                     angle_model_frozen: bool = True,
                     line_shear_exponent: float = 1.0 / 7.0,
-                    gravity_roll: float = 0.0, line_veer: float = 0.0) -> np.ndarray:
+                    gravity_roll: float = 0.0, line_veer: float = 0.0,
+                    line_anemometer_height: float = 0.0) -> np.ndarray:
     """Parameter vector ``p`` of the model from a system description.
 
     Parameters
@@ -1111,7 +1133,12 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
         force sensor's noise. Default 0 (the sensor's noise alone). [-]
     line_shear_exponent : float
         Power-law exponent of the wind along the line below the kite when the layout has no
-        shear state and ``shear_exponent`` is 0 (default 1/7). [-]
+        shear state and ``shear_exponent`` is 0 (default 1/7), and the step's input has no
+        anemometer reading (``line_anemometer_height``). [-]
+    line_anemometer_height : float
+        Height of the ground anemometer whose speed (input ``U_ANEMOMETER``) the one-wind
+        model's line takes its power law through, with the wind at the kite (0: off, the
+        fixed ``line_shear_exponent``). [m]
     gravity_roll : float
         Fixed fraction of the weight's span component carried by the wing's passive roll
         (module docstring), used when the layout has no ``gravity_roll`` state (0: the
@@ -1204,6 +1231,10 @@ def pack_parameters(system: Any, *, gravity: float = 9.81,
     p[P_GRAVITY_ROLL] = gravity_roll
     p[P_PITOT_BELOW] = _pitot_offset(system)
     p[P_LINE_VEER] = line_veer
+    if not (math.isfinite(line_anemometer_height) and line_anemometer_height >= 0.0):
+        raise ValueError(f"line_anemometer_height must be finite and >= 0, "
+                         f"got {line_anemometer_height!r}")
+    p[P_ANEMOMETER_HEIGHT] = line_anemometer_height
     return p
 
 
@@ -1262,7 +1293,7 @@ def input_vector(*, steering: float = 0.0, length: float = math.nan,
                  reelout_speed: float = math.nan, reelout_acceleration: float = 0.0,
                  torque: float = math.nan, mode: str = "reel-speed",
                  angle_line_tension: float = math.nan,
-                 depower: float = math.nan) -> np.ndarray:
+                 depower: float = math.nan, anemometer: float = math.nan) -> np.ndarray:
     """Assemble an input vector ``u`` (``NU``).
 
     Parameters
@@ -1280,6 +1311,9 @@ def input_vector(*, steering: float = 0.0, length: float = math.nan,
         tension is used). [N]
     depower : float
         Depower input, 0 (powered) .. 1 (fully depowered); NaN: not used. [-]
+    anemometer : float
+        The ground anemometer's (smoothed) speed for the line's power law (NaN: not used;
+        :func:`pack_parameters`' ``line_anemometer_height``). [m/s]
     """
     if mode not in ("reel-speed", "torque"):
         raise ValueError(f"mode must be 'reel-speed' or 'torque', got {mode!r}")
@@ -1295,6 +1329,7 @@ def input_vector(*, steering: float = 0.0, length: float = math.nan,
     u[U_SAG_ELEVATION] = math.nan
     u[U_SAG_AZIMUTH] = math.nan
     u[U_ANGLE_STD] = math.nan
+    u[U_ANEMOMETER] = anemometer
     return u
 
 

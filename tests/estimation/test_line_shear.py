@@ -1,4 +1,4 @@
-"""The one-wind model's shear along the line: the option, its summary, the anemometer fit."""
+"""The one-wind model's shear along the line: the option, its summary, the anemometer's law."""
 
 from __future__ import annotations
 
@@ -43,54 +43,52 @@ def uniform_and_sheared():
 
 
 @pytest.mark.parametrize("alpha", [0.0, 0.3])
-def test_anemometer_fit_recovers_the_shear_of_the_simulated_wind(uniform_and_sheared, alpha):
+def test_the_line_follows_the_anemometer_by_default(uniform_and_sheared, alpha):
     sim = uniform_and_sheared[alpha]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = estimate(sim.log, setup="ground", smooth=False, line_shear="anemometer")
+        res = estimate(sim.log, setup="ground", smooth=False)
     line = res.summary["line_shear"]
-    assert line["from"].startswith("ground anemometer")
-    assert res.summary["options"]["line_shear"] == "anemometer"
-    # the simulated anemometer (10 m) and the kite see the same power law
+    assert line["from"].startswith("ground anemometer (default)")
+    assert line["per_step"] is True
+    assert res.summary["options"]["line_shear"] is None
+    # the simulated anemometer (10 m) and the kite see the same power law: the flight
+    # means' law, which the summary records, finds it
     assert line["exponent"] == pytest.approx(alpha, abs=0.04)
     assert line["anemometer_height_m"] == 10.0
-    # the anemometer's mean over the flying part, close to the whole log's
     whole = np.nanmean(sim.log["anemometer"]["ground_wind_speed"].to_numpy())
     assert line["anemometer_speed"] == pytest.approx(whole, rel=0.01)
-    # estimated first with 1/7, then each time with the previous fit, until it settles
-    estimates = line["estimates"]
-    assert estimates[0]["exponent"] == DEFAULT_LINE_SHEAR
-    assert 2 <= len(estimates) <= 3
-    for before, after in zip(estimates, estimates[1:], strict=False):
-        assert after["exponent"] == before["fitted"]
-        assert abs(before["fitted"] - before["exponent"]) >= 0.01  # it moved: estimated again
-    assert line["exponent"] == estimates[-1]["exponent"]
-    settled = abs(estimates[-1]["fitted"] - estimates[-1]["exponent"]) < 0.01
-    assert settled or len(estimates) == 3
-    # the result's own fit is the last entry's
-    assert anemometer_line_shear(res)["exponent"] == pytest.approx(estimates[-1]["fitted"])
-
-
-def test_default_line_shear_and_the_anemometer_are_in_the_summary(uniform_and_sheared):
-    sim = uniform_and_sheared[0.3]
+    assert anemometer_line_shear(res)["exponent"] == line["exponent"]
+    # asked for by name, the same estimate
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = estimate(sim.log, setup="ground", smooth=False)
-    assert res.summary["line_shear"] == {"exponent": DEFAULT_LINE_SHEAR,
-                                         "from": "default (1/7)"}
-    anemometer = res.summary["anemometer"]
+        asked = estimate(sim.log, setup="ground", smooth=False, line_shear="anemometer")
+    assert asked.summary["line_shear"]["from"].startswith("ground anemometer (asked)")
+    np.testing.assert_array_equal(asked.mean, res.mean)
+
+
+def test_a_given_exponent_is_used_and_said(uniform_and_sheared):
+    sim = uniform_and_sheared[0.0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        given = estimate(sim.log, setup="ground", smooth=False, line_shear=0.3)
+        default = estimate(sim.log, setup="ground", smooth=False)
+    assert given.summary["line_shear"] == {"exponent": 0.3, "from": "given"}
+    # in a uniform wind the anemometer's law is near 0, not 0.3: the estimates differ
+    assert not np.allclose(given.mean, default.mean)
+    anemometer = default.summary["anemometer"]
     assert anemometer["height_m"] == 10.0
     truth = np.nanmean(sim.log["anemometer"]["ground_wind_speed"].to_numpy())
     assert anemometer["mean_speed"] == pytest.approx(truth, rel=0.05)
 
 
-def test_without_an_anemometer_the_default_stays_and_is_said(uniform_and_sheared):
+def test_without_an_anemometer_the_default_is_one_seventh_and_said(uniform_and_sheared):
     sim = uniform_and_sheared[0.0]
     log = replace(sim.log, streams={k: v for k, v in sim.log.streams.items()
                                     if k != "anemometer"})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = estimate(log, setup="ground", smooth=False, line_shear="anemometer")
+        res = estimate(log, setup="ground", smooth=False)
     assert res.summary["anemometer"] is None
     assert res.summary["line_shear"]["exponent"] == DEFAULT_LINE_SHEAR
     assert "no ground anemometer" in res.summary["line_shear"]["from"]

@@ -211,3 +211,16 @@ def test_the_problem_stores_the_measured_channels_only(pointmass_flight):
         assert rows > 4 * 30
         np.testing.assert_array_equal(initial_state(sparse.full_z(rows), pr.u, **args),
                                       initial_state(sparse.full_z(), pr.u, **args))
+
+
+def test_the_anemometer_input_is_a_centred_moving_mean():
+    # O(n) cumulative sums, the same centred, edge-padded mean as the short input windows
+    from kitewind.estimation.problem import _moving_mean, _smooth
+
+    x = np.random.default_rng(0).normal(8.0, 1.0, 5001)
+    for window in (1, 2, 7, 1200):
+        np.testing.assert_allclose(_moving_mean(x, window), _smooth(x, window), atol=1e-9)
+    step = np.r_[np.full(100, 6.0), np.full(100, 10.0)]
+    mean = _moving_mean(step, 20)
+    assert mean[0] == pytest.approx(6.0) and mean[-1] == pytest.approx(10.0)
+    assert mean[100] == pytest.approx(8.0)  # centred: half of each side

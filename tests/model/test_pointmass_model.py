@@ -16,6 +16,7 @@ from kitewind.model import (
     ICD,
     ICL,
     ICU,
+    INPUT_NAMES,
     IV,
     IW,
     IX,
@@ -74,7 +75,7 @@ def test_layout_constants():
     # 15 measurement channels, 4 auxiliary outputs of the line model, the ground force's
     # model standard deviation and the factor on the pitot's noise
     assert NX == 14 and len(STATE_NAMES) == NX and NZ == len(MEASUREMENT_NAMES) == 21
-    assert NU == 11
+    assert NU == 12 and len(INPUT_NAMES) == NU
     assert [STATE_NAMES[i] for i in range(NX)][IW] == ["wind_x", "wind_y"]
     assert STATE_NAMES[ICL] == "c_L" and STATE_NAMES[ICD] == "c_D" and STATE_NAMES[ICU] == "c_u"
     assert list(np.flatnonzero(ANGLE_MASK)) == [Z_ELEVATION, Z_AZIMUTH]
@@ -728,3 +729,38 @@ def test_line_relaxation_matches_a_drag_damped_line():
     for f in (0.0, 1.0):
         assert abs(abs(1.0 + (-0.5j) / (1.0 + 0.5j * f)) / abs(np.sqrt(3j) / np.sinh(
             np.sqrt(3j))) - 1.0) > 0.05
+
+
+def test_the_line_takes_its_power_law_through_the_anemometer():
+    # the one-wind model's line: the power law through the ground anemometer's speed (input)
+    # at its height and the wind at the kite, per state, instead of the fixed exponent
+    x, v, w = _flying_state()
+    q = state_vector(x, v, w, c_L=0.8, c_D=0.15, c_u=0.3)
+    length = float(np.linalg.norm(x))
+    z_a = 10.0
+    speed = float(np.hypot(*w))
+
+    def step(exponent, anemometer):
+        p = pack_parameters(SYSTEM, line_shear_exponent=exponent,
+                            line_anemometer_height=z_a if anemometer is not None else 0.0)
+        u = input_vector(steering=0.1, length=length, reelout_speed=1.0,
+                         anemometer=np.nan if anemometer is None else anemometer)
+        return fx(q, u, p, 0.01), hx(q, u, p)
+
+    for alpha in (0.0, 0.1, 0.3):
+        # an anemometer that reads that law's wind at its height gives that exponent
+        reading = speed * (z_a / x[2]) ** alpha
+        fixed, with_anemometer = step(alpha, None), step(1.0 / 7.0, reading)
+        # hx at the state's height exactly; fx evaluates the wind after its kinematic step,
+        # a few centimetres higher, where the law through the reading differs by ~1e-8
+        np.testing.assert_allclose(with_anemometer[1], fixed[1], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(with_anemometer[0], fixed[0], rtol=1e-6, atol=1e-9)
+    # the line's wind moves the kite's dynamics: 1/7 and 0.3 give different steps
+    assert not np.allclose(step(1.0 / 7.0, None)[0], step(0.3, None)[0], rtol=1e-9)
+    # a reading above the kite's wind clips at a uniform line; no reading: the fixed exponent
+    np.testing.assert_allclose(step(1.0 / 7.0, 2.0 * speed)[0], step(0.0, None)[0],
+                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(step(1.0 / 7.0, np.nan)[0], step(1.0 / 7.0, None)[0],
+                               rtol=0, atol=0)
+    with pytest.raises(ValueError, match="line_anemometer_height"):
+        pack_parameters(SYSTEM, line_anemometer_height=-1.0)
