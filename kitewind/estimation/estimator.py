@@ -609,9 +609,11 @@ def estimate(log: FlightLog, *, system: System | None = None,
     if line_anemometer:
         # the per-step law's flight-mean counterpart, for the record
         fit = anemometer_line_shear(result)
-        summary["line_shear"].update(
-            {"exponent": None if fit is None else fit["exponent"]}
-            | ({} if fit is None else {k: v for k, v in fit.items() if k != "exponent"}))
+        if fit is None:
+            summary["line_shear"]["from"] += (" (none here: no converged sample above twice "
+                                              "the anemometer's height)")
+        else:
+            summary["line_shear"].update(fit)
     return result
 
 
