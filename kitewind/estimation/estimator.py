@@ -251,9 +251,9 @@ FORCE_MODEL_ERROR_WITH_PITOT = 1.0
 
 #: The one-wind model's shear of the wind along the line below the kite (``line_shear``).
 DEFAULT_LINE_SHEAR = 1.0 / 7.0
-#: The range an exponent fitted from the ground anemometer is clipped to (the model clips
-#: its per-step exponent to the same range).
-LINE_SHEAR_RANGE = (0.0, 0.5)
+#: The range an exponent fitted from the ground anemometer is clipped to: the model's range
+#: for its per-step exponent.
+LINE_SHEAR_RANGE = (0.0, kite_model.LINE_SHEAR_MAX)
 
 
 def _line_shear(opts: EstimatorOptions) -> tuple[float | str, str]:

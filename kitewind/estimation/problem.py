@@ -22,6 +22,7 @@ from ..data_formats.timeline import Timeline
 from ..exceptions import EstimationError
 from ..model import spec
 from ._memory import release_freed_memory
+from .converged import moving_sum
 from .flying import fill_gaps
 from .setups import SOURCE_VARIABLE
 from .tuning import Tuning
@@ -175,14 +176,14 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def _moving_mean(values: np.ndarray, window: int) -> np.ndarray:
-    """:func:`_smooth`'s centred mean (edges padded with the end values) from cumulative
-    sums: O(n) for the long windows (minutes at 100 Hz) where a convolution is O(n w)."""
+    """:func:`_smooth`'s centred mean (edges padded with the end values) by
+    :func:`~kitewind.estimation.converged.moving_sum`: O(n) for the long windows (minutes at
+    100 Hz) where a convolution is O(n w)."""
     if window <= 1:
         return values
     pad = window // 2
     padded = np.pad(np.asarray(values, dtype=float), (pad, window - 1 - pad), mode="edge")
-    c = np.concatenate(([0.0], np.cumsum(padded)))
-    return (c[window:] - c[:-window]) / window
+    return moving_sum(padded, window)[pad:pad + len(values)] / window
 
 
 def build_inputs(timeline: Timeline, seg: slice, *, mode: str,

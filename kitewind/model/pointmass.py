@@ -181,7 +181,7 @@ from . import spec as _spec
 __all__ = [
     "ANGLE_MASK", "IA", "ICD", "ICL", "ICU", "INPUT_NAMES", "IV", "IW", "IX",
     "MEASUREMENT_NAMES", "MODE_REEL_SPEED", "MODE_TORQUE", "NP", "NU", "NX", "NZ",
-    "LINE_RELAXATION", "PARAMETER_NAMES", "RADIAL_SPEED_TIME", "STATE_NAMES",
+    "LINE_RELAXATION", "LINE_SHEAR_MAX", "PARAMETER_NAMES", "RADIAL_SPEED_TIME", "STATE_NAMES",
     "P_AREA", "P_DRUM_INERTIA", "P_DRUM_RADIUS", "P_GRAVITY", "P_KITE_MASS", "P_KITE_VOLUME",
     "P_RHO", "P_TETHER_CD", "P_TETHER_DIAMETER", "P_TETHER_DRAG_NORMAL",
     "P_TETHER_DRAG_WEIGHTING", "P_TETHER_MU", "P_TETHER_SAG", "P_ANGLE_MODEL", "P_FORCE_MODEL",
@@ -330,6 +330,8 @@ _QUAD_S = 0.5 * (_GL_X + 1.0)
 _QUAD_W = 0.5 * _GL_W
 #: ``ln s`` at the nodes: an exponent other than the tabled one costs an ``exp`` per node
 _QUAD_LNS = np.log(_QUAD_S)
+#: The largest exponent of the line's power law through the ground anemometer (``_profile``)
+LINE_SHEAR_MAX = 0.5
 # the line-shear table P_POW0.. holds one factor per quadrature node
 assert P_POW0 + _QUAD_S.shape[0] == P_FORCE_MODEL_ERROR
 
@@ -562,8 +564,8 @@ def _profile(q, z, p, u_a=math.nan):
             line = math.log(wk / u_a) / math.log(z / za)
             if line < 0.0:
                 line = 0.0
-            elif line > 0.5:
-                line = 0.5
+            elif line > LINE_SHEAR_MAX:
+                line = LINE_SHEAR_MAX
     i = int(p[P_I_VEER])
     veer = q[i] if i >= 0 else 0.0
     zz = z if z > 1.0 else 1.0
