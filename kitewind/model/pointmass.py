@@ -332,8 +332,10 @@ _QUAD_W = 0.5 * _GL_W
 _QUAD_LNS = np.log(_QUAD_S)
 #: The largest exponent of the line's power law through the ground anemometer (``_profile``)
 LINE_SHEAR_MAX = 0.5
-# the line-shear table P_POW0.. holds one factor per quadrature node
+# the line-shear table P_POW0.. holds one factor per quadrature node, and _shear_factors
+# returns one per node as a tuple of five
 assert P_POW0 + _QUAD_S.shape[0] == P_FORCE_MODEL_ERROR
+assert _QUAD_S.shape[0] == 5
 
 _EPS = 1e-9
 #: Correlation time of the ``radial_speed_offset`` state (a Gauss-Markov process): the
@@ -355,6 +357,23 @@ def _line_length(r, p):
 
 
 @numba.njit(cache=True)
+def _shear_factors(line_shear, p):
+    """The line's wind ``s^line_shear`` at the quadrature nodes ``_QUAD_S``, as a tuple.
+
+    The tabled exponent (``P_POW_EXPONENT``) reads its factors from ``p``, a uniform line
+    is 1 everywhere, any other exponent costs an ``exp`` per node: computed once per model
+    call and shared by the kite's line drag and the line's ground loads.
+    """
+    if line_shear == p[P_POW_EXPONENT]:
+        return (p[P_POW0], p[P_POW0 + 1], p[P_POW0 + 2], p[P_POW0 + 3], p[P_POW0 + 4])
+    if line_shear == 0.0:
+        return (1.0, 1.0, 1.0, 1.0, 1.0)
+    return (math.exp(line_shear * _QUAD_LNS[0]), math.exp(line_shear * _QUAD_LNS[1]),
+            math.exp(line_shear * _QUAD_LNS[2]), math.exp(line_shear * _QUAD_LNS[3]),
+            math.exp(line_shear * _QUAD_LNS[4]))
+
+
+@numba.njit(cache=True)
 def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, line_shear,
                     p, k_roll=0.0):
     """Total external force on the kite (lift, drag, KCU drag, tether drag, gravity).
@@ -364,6 +383,14 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
 
     Returns ``(F0, F1, F2, |v_a|^2, r)`` with ``r = |x|``. [N], [m^2/s^2], [m]
     """
+    return _external_force_fw(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer,
+                              _shear_factors(line_shear, p), p, k_roll)
+
+
+@numba.njit(cache=True)
+def _external_force_fw(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, fws, p,
+                       k_roll=0.0):
+    """:func:`_external_force` with the line's shear factors ``fws`` (:func:`_shear_factors`)."""
     r = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
     if r < _EPS:
         r = _EPS
@@ -430,17 +457,12 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
     if kd > 0.0:
         weighted = p[P_TETHER_DRAG_WEIGHTING] > 0.5
         normal = p[P_TETHER_DRAG_NORMAL] > 0.5
-        sheared = line_shear != 0.0
         t0 = 0.0
         t1 = 0.0
         t2 = 0.0
-        tab = line_shear == p[P_POW_EXPONENT]
         for i in range(_QUAD_S.shape[0]):
             s = _QUAD_S[i]
-            if tab:
-                fw = p[P_POW0 + i]
-            else:
-                fw = math.exp(line_shear * _QUAD_LNS[i]) if sheared else 1.0
+            fw = fws[i]
             u0 = fw * w0 - s * v0
             u1 = fw * w1 - s * v1
             u2 = fw * w2 - s * v2
@@ -467,8 +489,16 @@ def _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, li
 def _acceleration(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, lddot, torque,
                   mode, line_shear, p, k_roll=0.0):
     """Model acceleration and tension. Returns ``(a0, a1, a2, lambda, |v_a|^2)``."""
-    f0, f1, f2, va2, r = _external_force(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u,
-                                         steer, line_shear, p, k_roll)
+    return _acceleration_fw(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, lddot,
+                            torque, mode, _shear_factors(line_shear, p), p, k_roll)
+
+
+@numba.njit(cache=True)
+def _acceleration_fw(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d, c_u, steer, lddot, torque,
+                     mode, fws, p, k_roll=0.0):
+    """:func:`_acceleration` with the line's shear factors ``fws`` (:func:`_shear_factors`)."""
+    f0, f1, f2, va2, r = _external_force_fw(x0, x1, x2, v0, v1, v2, w0, w1, w2, c_l, c_d,
+                                            c_u, steer, fws, p, k_roll)
     inv_r = 1.0 / r
     rx = x0 * inv_r
     ry = x1 * inv_r
@@ -551,14 +581,17 @@ def _profile(q, z, p, u_a=math.nan):
     wind at the kite when both are given (clipped to 0 .. 0.5; the kite at least twice the
     anemometer's height), else the fixed ``P_LINE_SHEAR``.
     """
-    wx = q[_IW0]
-    wy = q[_IW0 + 1]
+    w0, w1, local = _wind_at(q, z, p)
+    if local == local:  # the log law: the line follows its local exponent
+        return w0, w1, local
     i = int(p[P_I_SHEAR])
     alpha = q[i] if i >= 0 else p[P_SHEAR_FIXED]
     line = alpha if i >= 0 or alpha != 0.0 else p[P_LINE_SHEAR]
     za = p[P_ANEMOMETER_HEIGHT]
     if i < 0 and alpha == 0.0 and za > 0.0 and u_a > 0.5 and z > 2.0 * za:
         # the line's wind: the power law through the anemometer and the wind at the kite
+        wx = q[_IW0]
+        wy = q[_IW0 + 1]
         wk = math.sqrt(wx * wx + wy * wy)
         if wk > 0.5:
             line = math.log(wk / u_a) / math.log(z / za)
@@ -566,15 +599,29 @@ def _profile(q, z, p, u_a=math.nan):
                 line = 0.0
             elif line > LINE_SHEAR_MAX:
                 line = LINE_SHEAR_MAX
+    return w0, w1, line
+
+
+@numba.njit(cache=True)
+def _wind_at(q, z, p):
+    """The horizontal wind at height ``z`` (:func:`_profile`'s, without the line's shear).
+
+    Returns ``(w0, w1, local)``: ``local`` is the log law's local exponent
+    ``1 / ln(z / z0)`` with the log law, NaN with the power law or one wind.
+    """
+    wx = q[_IW0]
+    wy = q[_IW0 + 1]
+    i = int(p[P_I_SHEAR])
+    alpha = q[i] if i >= 0 else p[P_SHEAR_FIXED]
     i = int(p[P_I_VEER])
     veer = q[i] if i >= 0 else 0.0
     zz = z if z > 1.0 else 1.0
+    local = math.nan
     if p[P_PROFILE_LAW] > 0.5:  # log law, fixed roughness length
         z0 = p[P_Z0]
         lz = math.log(zz / z0)
         f = lz / math.log(p[P_ZREF] / z0)
-        alpha = 1.0 / lz if lz > 0.1 else 10.0
-        line = alpha
+        local = 1.0 / lz if lz > 0.1 else 10.0
     elif alpha != 0.0:
         f = (zz / p[P_ZREF]) ** alpha
     else:
@@ -585,8 +632,8 @@ def _profile(q, z, p, u_a=math.nan):
         d = -veer * (z - p[P_ZREF])
         c = math.cos(d)
         s = math.sin(d)
-        return f * (c * wx - s * wy), f * (s * wx + c * wy), line
-    return f * wx, f * wy, line
+        return f * (c * wx - s * wy), f * (s * wx + c * wy), local
+    return f * wx, f * wy, local
 
 
 @numba.njit(cache=True)
@@ -620,6 +667,15 @@ def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, 
     azimuth unit vectors at the line's end (any normal pair at the zenith).
     Returns ``(Q0, Q1, Q2, D_ee, D_aa, D_ea)``. [N], [kg/(m s)]
     """
+    return _line_loads_fw(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1,
+                          _shear_factors(line_shear, p), mu, dia, p, veer)
+
+
+@numba.njit(cache=True)
+def _line_loads_fw(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, fws, mu, dia, p,
+                   veer=0.0, damping=True):
+    """:func:`_line_loads` with the line's shear factors ``fws`` (:func:`_shear_factors`);
+    with ``damping=False`` the drag damping is not computed (returned as zeros)."""
     k = 0.5 * p[P_RHO] * dia * p[P_TETHER_CD]
     rho = math.sqrt(rx * rx + ry * ry)
     if rho > 1e-9:
@@ -638,18 +694,13 @@ def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, 
     d_aa = 0.0
     d_ea = 0.0
     g = p[P_GRAVITY]
-    sheared = line_shear != 0.0
     turn = veer * rz * length  # the wind at the line's end against the wind at the ground
     q0 = 0.0
     q1 = 0.0
     q2 = 0.0
-    tab = line_shear == p[P_POW_EXPONENT]
     for i in range(_QUAD_S.shape[0]):
         s = _QUAD_S[i]
-        if tab:
-            fw = p[P_POW0 + i]
-        else:
-            fw = math.exp(line_shear * _QUAD_LNS[i]) if sheared else 1.0
+        fw = fws[i]
         if turn != 0.0:
             # below the end the wind has turned less: back by turn (1 - s), counter-clockwise
             d = turn * (1.0 - s)
@@ -667,7 +718,7 @@ def _line_loads(rx, ry, rz, length, v0, v1, v2, a0, a1, a2, w0, w1, line_shear, 
         u2 -= ur * rz
         nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
         dn = k * nu
-        if nu > 1e-9:
+        if damping and nu > 1e-9:
             ue = u0 * el0 + u1 * el1 + u2 * el2
             ua = u0 * az0 + u1 * az1
             wk = _QUAD_W[i] * s * (1.0 - s) * k
@@ -736,10 +787,12 @@ def _step(q, u, p, dt, out):
                 v1 += dv * ry
                 v2 += dv * rz
     w0, w1, shear = _profile(q, x2, p, u[U_ANEMOMETER])
+    fws = _shear_factors(shear, p)
     c_l, c_d = _coefficients(q, u, p)
-    a0, a1, a2, lam, va2 = _acceleration(x0, x1, x2, v0, v1, v2, w0, w1, 0.0, c_l, c_d,
-                                         q[ICU], _steering(q, u, p), u[U_REELOUT_ACCELERATION],
-                                         u[U_TORQUE], mode, shear, p, _gravity_roll(q, p))
+    a0, a1, a2, lam, va2 = _acceleration_fw(x0, x1, x2, v0, v1, v2, w0, w1, 0.0, c_l, c_d,
+                                            q[ICU], _steering(q, u, p),
+                                            u[U_REELOUT_ACCELERATION], u[U_TORQUE], mode, fws,
+                                            p, _gravity_roll(q, p))
     out[_IX0] = x0
     out[_IX0 + 1] = x1
     out[_IX0 + 2] = x2
@@ -766,7 +819,9 @@ def _step(q, u, p, dt, out):
         # where the bow grows or shrinks) twice as much as one across it (where the bow
         # turns as the kite turns). So the deviation is split along the tensor's two
         # principal directions, and each part relaxes with its own drag time.
-        d_el, d_az, tension, tau_d, tau_x, b_el, b_az = _line_turn_full(out, u, lam, p)
+        # out's wind states are q's and its height x2: the same wind and line shear
+        d_el, d_az, tension, tau_d, tau_x, b_el, b_az = _line_turn_full_w(out, u, lam, p, w0,
+                                                                          w1, fws)
         tau = LINE_RELAXATION * tau_d
         tau_c = LINE_RELAXATION * tau_x
         g = 1.0 - math.exp(-dt / tau) if tau > 1e-9 else 1.0
@@ -809,13 +864,14 @@ def fx(q, u, p, dt):
 def hx_into(q, u, p, out):
     """All ``NZ`` measurements of state ``q`` with inputs ``u``, written into ``out``."""
     w0, w1, shear = _profile(q, q[_IX0 + 2], p, u[U_ANEMOMETER])
+    fws = _shear_factors(shear, p)
     c_l, c_d = _coefficients(q, u, p)
-    a0, a1, a2, lam, va2 = _acceleration(q[_IX0], q[_IX0 + 1], q[_IX0 + 2], q[_IV0],
-                                         q[_IV0 + 1], q[_IV0 + 2], w0, w1, 0.0,
-                                         c_l, c_d, q[ICU], _steering(q, u, p),
-                                         u[U_REELOUT_ACCELERATION], u[U_TORQUE], u[U_MODE],
-                                         shear, p, _gravity_roll(q, p))
-    return _write_measurements(q, u, lam, va2, p, out)
+    a0, a1, a2, lam, va2 = _acceleration_fw(q[_IX0], q[_IX0 + 1], q[_IX0 + 2], q[_IV0],
+                                            q[_IV0 + 1], q[_IV0 + 2], w0, w1, 0.0,
+                                            c_l, c_d, q[ICU], _steering(q, u, p),
+                                            u[U_REELOUT_ACCELERATION], u[U_TORQUE],
+                                            u[U_MODE], fws, p, _gravity_roll(q, p))
+    return _write_measurements_w(q, u, lam, va2, p, out, w0, w1, fws)
 
 
 @numba.njit(cache=True)
@@ -838,6 +894,14 @@ def _line_turn_full(q, u, lam, p):
     ``(b_el, b_az)`` in (elevation, azimuth x cos elevation). [rad], [rad], [N], [s], [s],
     [-], [-]
     """
+    w0, w1, shear = _profile(q, q[_IX0 + 2], p, u[U_ANEMOMETER])
+    return _line_turn_full_w(q, u, lam, p, w0, w1, _shear_factors(shear, p))
+
+
+@numba.njit(cache=True)
+def _line_turn_full_w(q, u, lam, p, w0, w1, fws):
+    """:func:`_line_turn_full` with the wind at the kite ``(w0, w1)`` and the line's shear
+    factors ``fws`` given (a model call that has them already)."""
     x0 = q[_IX0]
     x1 = q[_IX0 + 1]
     x2 = q[_IX0 + 2]
@@ -847,12 +911,11 @@ def _line_turn_full(q, u, lam, p):
     rx = x0 / r
     ry = x1 / r
     rz = x2 / r
-    w0, w1, shear = _profile(q, x2, p, u[U_ANEMOMETER])
     length = _line_length(r, p)
     k = length / r  # the kite's velocity and acceleration scaled to the line's end
-    g0, g1, g2, d_ee, d_aa, d_ea = _line_loads(
+    g0, g1, g2, d_ee, d_aa, d_ea = _line_loads_fw(
         rx, ry, rz, length, k * q[_IV0], k * q[_IV0 + 1], k * q[_IV0 + 2], k * q[_IA0],
-        k * q[_IA0 + 1], k * q[_IA0 + 2], w0, w1, shear, p[P_ANGLE_MU], p[P_ANGLE_DIAMETER],
+        k * q[_IA0 + 1], k * q[_IA0 + 2], w0, w1, fws, p[P_ANGLE_MU], p[P_ANGLE_DIAMETER],
         p, _veer(q, p))
     tension = u[U_ANGLE_TENSION]
     if not (tension > 1.0):
@@ -885,6 +948,15 @@ def _line_turn_full(q, u, lam, p):
 
 @numba.njit(cache=True)
 def _write_measurements(q, u, lam, va2, p, out):
+    w0, w1, shear = _profile(q, q[_IX0 + 2], p, u[U_ANEMOMETER])
+    return _write_measurements_w(q, u, lam, va2, p, out, w0, w1, _shear_factors(shear, p))
+
+
+@numba.njit(cache=True)
+def _write_measurements_w(q, u, lam, va2, p, out, w0, w1, fws):
+    """The measurements of state ``q``, its model tension ``lam`` and squared airspeed
+    ``va2`` at the wing, with the wind at the kite ``(w0, w1)`` and the line's shear
+    factors ``fws`` (as the model call that computed ``lam`` had them)."""
     x0 = q[_IX0]
     x1 = q[_IX0 + 1]
     x2 = q[_IX0 + 2]
@@ -899,13 +971,12 @@ def _write_measurements(q, u, lam, va2, p, out):
     rz = x2 / r
     force = lam
     if p[P_FORCE_MODEL] > 0.5:
-        w0, w1, shear = _profile(q, x2, p, u[U_ANEMOMETER])
         length = _line_length(r, p)
         k = length / r  # the kite's velocity and acceleration scaled to the line's end
-        g0, g1, g2 = _line_ground_load(rx, ry, rz, length, k * v0, k * v1, k * v2,
-                                       k * q[_IA0], k * q[_IA0 + 1], k * q[_IA0 + 2], w0, w1,
-                                       shear, p[P_TETHER_MU], p[P_TETHER_DIAMETER], p,
-                                       _veer(q, p))
+        g0, g1, g2, _, _, _ = _line_loads_fw(rx, ry, rz, length, k * v0, k * v1, k * v2,
+                                             k * q[_IA0], k * q[_IA0 + 1], k * q[_IA0 + 2],
+                                             w0, w1, fws, p[P_TETHER_MU],
+                                             p[P_TETHER_DIAMETER], p, _veer(q, p), False)
         f0 = lam * rx + g0
         f1 = lam * ry + g1
         f2 = lam * rz + g2
@@ -919,7 +990,7 @@ def _write_measurements(q, u, lam, va2, p, out):
     elevation = chord_el
     azimuth = chord_az
     if angle_model > 0.5 and angle_model < 1.5:  # quasi-static line, this sigma point
-        sag_el, sag_az, tension, _ = _line_turn(q, u, lam, p)
+        sag_el, sag_az, tension, _, _, _, _ = _line_turn_full_w(q, u, lam, p, w0, w1, fws)
         # as good as its drag coefficient and quasi-static shape: the uncertainty is a
         # fraction of the turn
         model_std = p[P_ANGLE_MODEL_ERROR] * math.sqrt(sag_el * sag_el + sag_az * sag_az)
@@ -959,7 +1030,7 @@ def _write_measurements(q, u, lam, va2, p, out):
     if dp > 0.0:
         # the pitot hangs on the line dp below the wing: the line turns about the ground
         # station, so its crosswind speed there is (r - dp) / r of the wing's
-        w0, w1, shear = _profile(q, x2 - dp * rz, p, u[U_ANEMOMETER])
+        w0, w1, _ = _wind_at(q, x2 - dp * rz, p)
         vr = rx * v0 + ry * v1 + rz * v2
         k = dp / r
         b0 = w0 - (v0 - k * (v0 - vr * rx))

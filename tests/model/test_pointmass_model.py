@@ -584,6 +584,19 @@ def test_line_shear_table_gives_the_same_numbers_as_pow():
     assert not np.array_equal(hx(q, u, p), hx(q, u, flat))
 
 
+def test_the_line_shear_factors_are_the_power_law_at_the_quadrature_nodes():
+    # one model call computes s_i**alpha once and shares it between the kite's line drag and
+    # the line's ground loads: the table for the packed exponent, ones for a uniform line,
+    # the power law at the nodes for any other exponent
+    from kitewind.model import pointmass as pm
+
+    p = pack_parameters(SYSTEM, line_shear_exponent=0.19)
+    assert pm._shear_factors(0.19, p) == tuple(p[pm.P_POW0:pm.P_POW0 + 5])
+    assert pm._shear_factors(0.0, p) == (1.0,) * 5
+    np.testing.assert_allclose(pm._shear_factors(0.31, p), pm._QUAD_S ** 0.31, rtol=1e-14)
+    np.testing.assert_allclose(pm._shear_factors(0.19, p), pm._QUAD_S ** 0.19, rtol=1e-14)
+
+
 def test_force_model_std_is_a_share_of_the_weight_the_line_carries():
     # g (kite + KCU + line of the kite's distance) times the share; 0 by default
     system = load_system("kitepower-v3")
