@@ -53,7 +53,7 @@ def report_key(campaign: Campaign, entries: list[dict[str, Any]], lidar: list[Li
         "flights": [content(e) for e in entries],
         "lidar": [(f.url, f.sha256) for f in lidar],
         "report": campaign.report.to_dict(), "name": campaign.name,
-        "kitewind": __version__,
+        "kitewind": __version__, "code": store.code_digest(store.REPORT_CODE),
     })
 
 

@@ -193,6 +193,38 @@ def test_resumes_only_what_changed(tiny_folder, tmp_path, tiny_base, cluster):
         "flight=flight-01", "flight=flight-03"]
 
 
+def test_a_change_of_the_estimators_code_recomputes_every_flight(tiny_folder, tmp_path,
+                                                                 cluster, monkeypatch):
+    """The keys hold the source of the code that made the results, not only the version."""
+    from kitewind.campaigns import store
+
+    out = str(tmp_path / "out")
+    first = run_campaign(load_campaign(tiny_folder), out, report=False, **cluster)
+    assert first.document["summary"]["computed"] == 3
+    same = run_campaign(load_campaign(tiny_folder), out, report=False, **cluster)
+    assert same.document["summary"]["computed"] == 0
+    # the estimator's code as an edited checkout or an upgrade would have it
+    real = store.code_digest
+    monkeypatch.setattr(store, "code_digest",
+                        lambda parts: "edited" if parts == store.ESTIMATE_CODE else real(parts))
+    changed = run_campaign(load_campaign(tiny_folder), out, report=False, **cluster)
+    assert changed.document["summary"]["computed"] == 3
+    assert {f["status"] for f in changed.flights} == {"ok"}
+    again = run_campaign(load_campaign(tiny_folder), out, report=False, **cluster)
+    assert again.document["summary"]["computed"] == 0
+
+
+def test_the_code_digest_covers_the_estimators_sources():
+    from kitewind.campaigns import store
+
+    a = store.code_digest(store.ESTIMATE_CODE)
+    assert len(a) == 64 and a == store.code_digest(store.ESTIMATE_CODE)
+    assert a != store.code_digest(store.ESTIMATE_CODE[:-1])  # each part counts
+    assert store.code_digest(store.COMPARE_CODE) != a
+    with pytest.raises(FileNotFoundError, match="no-such-part"):
+        store.code_digest(("no-such-part",))
+
+
 def test_fsspec_urls(tiny_folder, tmp_path, cluster):
     """FOLDER and OUT as file:// URLs; the dataset reads back through the URL too."""
     out = f"file://{tmp_path}/url-out"
