@@ -5,7 +5,9 @@ the ``c_L``, ``c_D`` and ``c_u`` with which the model (the paper's: no passive r
 fixed ``--gravity-roll``) reproduces the true kite acceleration and the logged ground force,
 given the true wind at the kite. Then regress the implied roll angle ``psi = c_u u`` on the
 steering alone and on the steering plus the weight's span term
-``sin(course) cos(elevation) / |v_a|^2``, and print both R^2. This is how the missing
+``sin(course) cos(elevation) / |v_a|^2``, and print both R^2; and on the steering, that
+term and the same span term without ``1 / |v_a|^2`` (a lateral force that scales with the
+lift instead of the weight). This is how the missing
 passive roll was found (docs/validation.md: 0.58 -> 0.94 on the Kitepower 9 m/s log). Also
 the implied c_L and c_D regressed on the inflow angle (the apparent wind's angle out of the
 plane across the line; docs/validation.md, the 7 m/s Kitepower item).
@@ -67,7 +69,9 @@ def model_misses(q: np.ndarray, u: np.ndarray, p: np.ndarray, force: float) -> n
 
 def implied(log_path: str, truth_path: str, *, every: int, gravity_roll: float) -> pd.DataFrame:
     log = read_log(log_path)
-    truth = pd.read_parquet(truth_path).set_index("time")
+    truth = pd.read_parquet(truth_path)
+    if "time" in truth.columns:  # `kitewind simulate --truth`; a frame's own index otherwise
+        truth = truth.set_index("time")
     p = pm.pack_parameters(log.system, force_model="ground", all_lines=True,
                            gravity_roll=gravity_roll)
     theta = np.array([0.8, 0.15, 0.3])
@@ -115,13 +119,20 @@ def main() -> None:
         return 1.0 - np.var(psi - design @ coef) / np.var(psi), coef
 
     r2_steer, _ = r2((steering,))
-    r2_weight, coef = r2((steering, np.sin(course) * np.cos(elevation) / va2))
+    span = np.sin(course) * np.cos(elevation)
+    r2_weight, coef = r2((steering, span / va2))
+    # a lateral force proportional to the lift (the dynamic pressure) instead of the weight
+    # turns the lift by an angle independent of |v_a|: the span term without 1/|v_a|^2
+    r2_both, coef_both = r2((steering, span / va2, span))
     out = {"samples": len(d), "gravity_roll": args.gravity_roll,
            "median_c_L": round(float(d["c_L"].median()), 3),
            "median_c_D": round(float(d["c_D"].median()), 3),
            "r2_steering": round(float(r2_steer), 3),
            "r2_steering_and_weight_span_term": round(float(r2_weight), 3),
-           "coefficients": [round(float(c), 4) for c in coef]}
+           "coefficients": [round(float(c), 4) for c in coef],
+           "r2_steering_weight_and_lift_span_terms": round(float(r2_both), 4),
+           "coefficients_with_lift_span_term": [round(float(c), 4) for c in coef_both],
+           "mean_va2": round(float(va2.mean()), 1)}
     # the inflow angle: the apparent wind's angle out of the plane across the line, which a
     # wing pitched by its bridle against the line sees as a change of its angle of attack
     va = w - v
