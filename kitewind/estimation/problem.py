@@ -178,7 +178,14 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 def _moving_mean(values: np.ndarray, window: int) -> np.ndarray:
     """:func:`_smooth`'s centred mean (edges padded with the end values) by
     :func:`~kitewind.estimation.converged.moving_sum`: O(n) for the long windows (minutes at
-    100 Hz) where a convolution is O(n w)."""
+    100 Hz) where a convolution is O(n w).
+
+    Not a replacement for :func:`_smooth`: its prefix sums run over the whole series, so a
+    large value (a tether length of 300 m over a 10-hour day: sums of 1e9) keeps about 1e-7
+    m of absolute precision, which the length's two differentiations at 100 Hz would turn
+    into about 1e-3 m/s^2 of reel-out acceleration. The anemometer's few m/s lose nothing
+    that matters.
+    """
     if window <= 1:
         return values
     pad = window // 2

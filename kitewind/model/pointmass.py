@@ -747,8 +747,9 @@ def fx_hx_into(q, u, p, dt, out, z):
     model evaluation instead of two (about 40 % cheaper), for filters that measure the
     propagated sigma points without redrawing them.
     """
-    lam, va2 = _step(q, u, p, dt, out)
-    _write_measurements(out, u, lam, va2, p, z)
+    # the new state's wind and line are the step's: the same wind states, the same height
+    lam, va2, w0, w1, fws = _step(q, u, p, dt, out)
+    _write_measurements_w(out, u, lam, va2, p, z, w0, w1, fws)
     return out
 
 
@@ -838,7 +839,7 @@ def _step(q, u, p, dt, out):
         xa = da - along * b_az
         out[i] = q[i] + g * along * b_el + gc * xe
         out[i + 1] = q[i + 1] + (g * along * b_az + gc * xa) / ce
-    return lam, va2
+    return lam, va2, w0, w1, fws
 
 
 @numba.njit(cache=True)
@@ -944,12 +945,6 @@ def _line_turn_full_w(q, u, lam, p, w0, w1, fws):
     scale = length * length / tension
     return (d_el, d_az, tension, scale * (half + rad), scale * (half - rad), math.cos(phi),
             math.sin(phi))
-
-
-@numba.njit(cache=True)
-def _write_measurements(q, u, lam, va2, p, out):
-    w0, w1, shear = _profile(q, q[_IX0 + 2], p, u[U_ANEMOMETER])
-    return _write_measurements_w(q, u, lam, va2, p, out, w0, w1, _shear_factors(shear, p))
 
 
 @numba.njit(cache=True)
