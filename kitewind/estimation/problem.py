@@ -180,11 +180,12 @@ def _moving_mean(values: np.ndarray, window: int) -> np.ndarray:
     :func:`~kitewind.estimation.converged.moving_sum`: O(n) for the long windows (minutes at
     100 Hz) where a convolution is O(n w).
 
-    Not a replacement for :func:`_smooth`: its prefix sums run over the whole series, so a
-    large value (a tether length of 300 m over a 10-hour day: sums of 1e9) keeps about 1e-7
-    m of absolute precision, which the length's two differentiations at 100 Hz would turn
-    into about 1e-3 m/s^2 of reel-out acceleration. The anemometer's few m/s lose nothing
-    that matters.
+    :func:`_smooth` (1-s and 0.5-s windows) stays a convolution: its prefix sums run over
+    the whole series, so on a 10-hour day a tether length of 300 m (sums of 1e9) would come
+    out smoothed to a few 1e-9 m, about 3e-5 m/s^2 after the two differentiations to the
+    reel-out acceleration, where the convolution is exact to the local values' rounding. The
+    change is small, but it would move every estimate in its last digits and ask for the
+    accuracy tables to be measured again.
     """
     if window <= 1:
         return values
