@@ -170,6 +170,9 @@ def command(
         "state_layout": s["state_layout"][14:],
         "wind_profile": s["wind_profile"],
         "line_shear": {k: s["line_shear"][k] for k in ("exponent", "from")},
+        # the residual's RMS over the filter's noise per channel (the summary has more)
+        "sensor_fit_rms_over_noise": {k: round(v["rms_over_noise"], 2)
+                                      for k, v in s.get("sensor_fit", {}).items()},
         **({"gps_velocity_bias": s["gps_velocity_bias"]}
            if s.get("gps_velocity_bias") is not None else {}),
         **({"restarts": s["restarts"]} if s.get("restarts") else {}),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -21,11 +22,12 @@ from .. import model as kite_model
 from ..data_formats.flightlog import FlightLog
 from ..data_formats.systems import System
 from ..data_formats.timeline import Timeline, build_timeline, clock_rate, log_variables
-from ..exceptions import ConfigurationError, EstimationError
+from ..exceptions import ConfigurationError, EstimationError, KitewindWarning
 from ..model import spec
 from . import recovery
 from ._memory import paged_rows, release_freed_memory, release_mapped, scratch_array
 from .converged import converged_flags
+from .diagnostics import MISFIT_RATIO, sensor_fit
 from .flying import FLYING_STREAMS, find_flying, start_under_tension
 from .gps_velocity import VelocityBias, velocity_bias
 from .problem import ANEMOMETER_WINDOW, FilterProblem, build_problem, problem_streams
@@ -537,7 +539,16 @@ def estimate(log: FlightLog, *, system: System | None = None,
     # the problem's inputs and measurements are not needed past the passes (0.6 GB on a
     # 10-hour, 100 Hz day, alive through the converged flags before)
     used, as_inputs = problem.used, problem.as_inputs
+    # the residuals against the noise the filter assumed (a report: it moves nothing)
+    fit = sensor_fit(problem, mean[seg], exclude=out["unconverged"])
     del problem, turn
+    missed = [f"{name} {f['rms_over_noise']:.1f}" for name, f in fit.items()
+              if f["rms_over_noise"] > MISFIT_RATIO]
+    if missed:
+        warnings.warn(f"the estimate does not follow {len(missed)} of the {len(fit)} channels "
+                      "(the residual's RMS over the noise the filter assumed, summary "
+                      f"'sensor_fit'): {', '.join(missed)}. Check their units and signs, "
+                      "the system file and the tuning", KitewindWarning, stacklevel=2)
     nis = np.full(n_total, np.nan)
     dof = np.zeros(n_total, dtype=np.int64)
     nis[seg], dof[seg] = out["nis"], out["dof"]
@@ -580,6 +591,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
                    "skipped_after_s": float((n_total - i1) * dt)},
         "initialisation": init_info,
         "mean_nis_per_dof": float(np.nansum(out["nis"]) / max(int(np.sum(out["dof"])), 1)),
+        "sensor_fit": fit,
         "converged_share": float(converged[seg].mean()),
         "runtime_s": runtime,
         "system": system.name,

@@ -39,6 +39,11 @@ def test_estimate_then_evaluate(tmp_path, pointmass_flight):
     # the default setup is the richest the log has sensors for: this one has a GPS
     assert (printed["setup"], printed["setup_requested"]) == ("gps", "auto")
     assert out.exists() and out.with_suffix(".json").exists()
+    # each channel's residual over its noise, printed; the file has the whole fit
+    fit = json.loads(out.with_suffix(".json").read_text())["sensor_fit"]
+    assert printed["sensor_fit_rms_over_noise"] == {
+        k: round(v["rms_over_noise"], 2) for k, v in fit.items()}
+    assert set(fit) == set(printed["measurements_used"])
     res = runner.invoke(app, ["evaluate", str(out), "--truth", str(truth_path), "--json"])
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
