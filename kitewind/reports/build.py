@@ -234,7 +234,8 @@ def kpi_document(
         "estimator": {k: summary.get(k) for k in ("options", "measurements_used",
                                                    "used_as_inputs", "smoothed", "winch_mode",
                                                    "rate_hz", "converged_share", "flying",
-                                                   "line_shear", "anemometer")},
+                                                   "line_shear", "anemometer",
+                                                   "sensor_fit")},
         "wind_profile": assessment.wind_profile,
         "lidar": None
         if lidar is None

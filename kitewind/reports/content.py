@@ -695,6 +695,19 @@ def _velocity_offset_text(vb: dict) -> str:
                             else "nothing subtracted"))
 
 
+def _sensor_fit_text(fit: dict[str, Any]) -> str:
+    """The estimate's summary ``sensor_fit`` as one line: per channel its residual's RMS over
+    the noise the filter assumed, and the residual's autocorrelation at one second."""
+    parts = []
+    for name, f in fit.items():
+        if not isinstance(f, dict) or not isinstance(f.get("rms_over_noise"), int | float):
+            continue
+        ac = f.get("autocorrelation_1s")
+        parts.append(f"{name} {float(f['rms_over_noise']):.2f}"
+                     + (f" ({float(ac):+.2f})" if isinstance(ac, int | float) else ""))
+    return ", ".join(parts) if parts else "—"
+
+
 def provenance(
     assessment: Assessment,
     summary: dict[str, Any],
@@ -730,6 +743,10 @@ def provenance(
             rows.append((label, f"{value:g}" if isinstance(value, float) else fmt(value)))
     if "converged_share" in summary:
         rows.append(("converged share", f"{float(summary['converged_share']):.1%}"))
+    fit = summary.get("sensor_fit")
+    if isinstance(fit, dict) and fit:
+        rows.append(("sensor fit: residual RMS / assumed noise (1-s autocorrelation)",
+                     _sensor_fit_text(fit)))
     vb = summary.get("gps_velocity_bias")
     if isinstance(vb, dict) and vb.get("windows"):
         rows.append(("GPS velocity's offset from its track", _velocity_offset_text(vb)))

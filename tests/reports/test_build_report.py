@@ -286,3 +286,23 @@ def test_provenance_has_no_restart_row_for_a_run_that_kept_the_kite(
     build_report(estimate_file, [lidar_file], json=tmp_path / "k.json")
     doc = json.loads((tmp_path / "k.json").read_text())
     assert "filter restarts" not in doc["provenance"]
+
+
+def test_provenance_states_how_the_estimate_fits_each_sensor(tmp_path: Path,
+                                                            estimate_file: Path,
+                                                            lidar_file: Path) -> None:
+    summary_path = estimate_file.with_suffix(".json")
+    summary = json.loads(summary_path.read_text())
+    summary["sensor_fit"] = {
+        "tether_force": {"samples": 900, "residual_mean": 2.2, "residual_rms": 176.2,
+                         "noise": 554.0, "rms_over_noise": 0.318, "autocorrelation_1s": 0.2},
+        "gps_position_x": {"samples": 900, "residual_mean": 0.0, "residual_rms": 0.44,
+                           "noise": 3.0, "rms_over_noise": 0.148, "autocorrelation_1s": None}}
+    summary_path.write_text(json.dumps(summary))
+    build_report(estimate_file, [lidar_file], json=tmp_path / "k.json",
+                 html=tmp_path / "k.html")
+    doc = json.loads((tmp_path / "k.json").read_text())
+    key = "sensor fit: residual RMS / assumed noise (1-s autocorrelation)"
+    assert doc["provenance"][key] == "tether_force 0.32 (+0.20), gps_position_x 0.15"
+    assert doc["estimator"]["sensor_fit"]["tether_force"]["noise"] == 554.0
+    assert "tether_force 0.32 (+0.20)" in (tmp_path / "k.html").read_text(encoding="utf-8")
