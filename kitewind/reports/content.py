@@ -745,8 +745,8 @@ def provenance(
         rows.append(("converged share", f"{float(summary['converged_share']):.1%}"))
     fit = summary.get("sensor_fit")
     if isinstance(fit, dict) and fit:
-        rows.append(("sensor fit: residual RMS / assumed noise (1-s autocorrelation)",
-                     _sensor_fit_text(fit)))
+        rows.append(("sensor fit", "residual RMS / the noise the filter assumed "
+                     f"(1-s autocorrelation): {_sensor_fit_text(fit)}"))
     vb = summary.get("gps_velocity_bias")
     if isinstance(vb, dict) and vb.get("windows"):
         rows.append(("GPS velocity's offset from its track", _velocity_offset_text(vb)))

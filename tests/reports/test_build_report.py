@@ -302,7 +302,8 @@ def test_provenance_states_how_the_estimate_fits_each_sensor(tmp_path: Path,
     build_report(estimate_file, [lidar_file], json=tmp_path / "k.json",
                  html=tmp_path / "k.html")
     doc = json.loads((tmp_path / "k.json").read_text())
-    key = "sensor fit: residual RMS / assumed noise (1-s autocorrelation)"
-    assert doc["provenance"][key] == "tether_force 0.32 (+0.20), gps_position_x 0.15"
+    assert doc["provenance"]["sensor fit"] == (
+        "residual RMS / the noise the filter assumed (1-s autocorrelation): "
+        "tether_force 0.32 (+0.20), gps_position_x 0.15")
     assert doc["estimator"]["sensor_fit"]["tether_force"]["noise"] == 554.0
     assert "tether_force 0.32 (+0.20)" in (tmp_path / "k.html").read_text(encoding="utf-8")
