@@ -9,8 +9,18 @@ of the channel, over blocks of the flying part spread evenly through it:
   :func:`kitewind.estimation.srukf.run_filter`'s ``noise_from`` and ``noise_scale_from``).
   About 1 for a white sensor whose noise the tuning states; the estimate itself takes up
   some of the noise, so somewhat below 1 on a log that meets the filter's assumptions.
+- ``robust_over_noise``: the same from the median of the residual's size over the noise
+  (×1.4826: the RMS of a normal distribution centred on zero), so a bias counts as in the
+  RMS but a few spikes do not. It is what :func:`kitewind.estimation.estimate` warns on
+  (above :data:`MISFIT_RATIO`).
 - ``autocorrelation_1s``: the residual's autocorrelation at a lag of one second. About 0
   for white sensor noise, as the filter assumes.
+
+The noise is evaluated at the estimate's states, where the filter evaluates it at each
+step's prior mean, and without the soft gate's inflation of an outlier's variance: the
+figures are the filter's assumption to that approximation. The fit is empty when no step
+lies outside the burn-ins and restarts (a filter that never settled: the converged share
+and the restarts say so).
 
 Far above 1 means the model cannot follow the channel: a unit or a sign, a wrong system
 file, a sensor that reads something else. Well below 1 with a high autocorrelation is what
@@ -33,14 +43,14 @@ from .problem import FilterProblem
 
 __all__ = ["MISFIT_RATIO", "SENSOR_FIT_BLOCK_SECONDS", "SENSOR_FIT_SAMPLES", "sensor_fit"]
 
-#: Steps evaluated at most (the model once per step: about 0.1 s for the default).
+#: Steps evaluated at most (the model once per step: about 0.15 s for the default).
 SENSOR_FIT_SAMPLES = 20_000
 
 #: Length of each block of consecutive steps. [s]
 SENSOR_FIT_BLOCK_SECONDS = 20.0
 
-#: ``rms_over_noise`` above which :func:`kitewind.estimation.estimate` warns that the model
-#: does not follow a channel. [-]
+#: ``robust_over_noise`` above which :func:`kitewind.estimation.estimate` warns that the
+#: model does not follow a channel. [-]
 MISFIT_RATIO = 3.0
 
 
@@ -80,16 +90,16 @@ def sensor_fit(problem: FilterProblem, rows: np.ndarray, *,
     -------
     dict
         Channel name -> ``samples``, ``residual_mean`` and ``residual_rms`` (the channel's
-        units), ``noise`` (the median standard deviation the filter used), ``rms_over_noise``
-        and ``autocorrelation_1s`` (``None`` when no two samples of a block are a second
-        apart: a channel logged less often than once a second). Channels the
-        log does not measure, and inputs, are absent.
+        units), ``noise`` (the median standard deviation the filter used),
+        ``rms_over_noise``, ``robust_over_noise`` and ``autocorrelation_1s`` (``None`` when
+        no two samples of a block are a second apart: a channel logged less often than once
+        a second). Channels the log does not measure, and inputs, are absent.
     """
     n_steps = min(int(rows.shape[0]), int(problem.u.shape[0]))
     valid = np.ones(n_steps, dtype=bool)
     for a, b in exclude:
         valid[max(a, 0):min(b, n_steps)] = False
-    block = max(int(round(block_seconds / problem.dt)), 1)
+    block = min(max(int(round(block_seconds / problem.dt)), 1), max(max_samples, 1))
     blocks = _blocks(valid, block, max(max_samples // block, 1))
     if not blocks:
         return {}
@@ -109,15 +119,18 @@ def sensor_fit(problem: FilterProblem, rows: np.ndarray, *,
     same = (block_id[lag:] == block_id[:-lag]) & (steps[lag:] - steps[:-lag] == lag)
     fit: dict[str, dict[str, Any]] = {}
     for c, j in enumerate(cols):
+        # as the filter's measurement update: a NaN offset, scale or model std is no term
         model = h[:, j].copy()
         if problem.offset_from[j] >= 0:
-            model += h[:, problem.offset_from[j]]
+            off = h[:, problem.offset_from[j]]
+            model += np.where(np.isfinite(off), off, 0.0)
         noise = np.full(steps.size, float(problem.Rs[j]))
-        if problem.noise_from[j] >= 0:
-            noise = np.hypot(noise, h[:, problem.noise_from[j]])
         if problem.noise_scale_from[j] >= 0:
             scale = h[:, problem.noise_scale_from[j]]
-            noise = np.where(scale > 0, noise * scale, noise)
+            noise = np.where(scale > 0, noise * scale, noise)  # False for NaN too
+        if problem.noise_from[j] >= 0:
+            extra = h[:, problem.noise_from[j]]
+            noise = np.where(np.isfinite(extra), np.hypot(noise, extra), noise)
         r = z[:, c] - model
         if problem.angle_mask[j]:
             r = (r + np.pi) % (2.0 * np.pi) - np.pi
@@ -137,6 +150,9 @@ def sensor_fit(problem: FilterProblem, rows: np.ndarray, *,
             "residual_rms": float(np.sqrt(np.mean(r[ok] ** 2))),
             "noise": float(np.median(noise[ok])),
             "rms_over_noise": float(np.sqrt(np.nanmean(e * e))),
+            # the same scale from the median of |e| (a bias counts, as in the RMS): what a
+            # few spikes (which the filter's soft gate down-weights) do not move
+            "robust_over_noise": float(1.4826 * np.nanmedian(np.abs(e))),
             "autocorrelation_1s": ac,
         }
     return fit

@@ -542,11 +542,11 @@ def estimate(log: FlightLog, *, system: System | None = None,
     # the residuals against the noise the filter assumed (a report: it moves nothing)
     fit = sensor_fit(problem, mean[seg], exclude=out["unconverged"])
     del problem, turn
-    missed = [f"{name} {f['rms_over_noise']:.1f}" for name, f in fit.items()
-              if f["rms_over_noise"] > MISFIT_RATIO]
+    missed = [f"{name} {f['robust_over_noise']:.1f}" for name, f in fit.items()
+              if f["robust_over_noise"] > MISFIT_RATIO]
     if missed:
         warnings.warn(f"the estimate does not follow {len(missed)} of the {len(fit)} channels "
-                      "(the residual's RMS over the noise the filter assumed, summary "
+                      "(the residual's spread over the noise the filter assumed, summary "
                       f"'sensor_fit'): {', '.join(missed)}. Check their units and signs, "
                       "the system file and the tuning", KitewindWarning, stacklevel=2)
     nis = np.full(n_total, np.nan)

@@ -45,6 +45,7 @@ def test_white_sensors_of_the_filters_own_model_fit_at_their_noise(raw_fit):
         # the simulator's noise is the tuning's: the residual is that noise, a little less
         # where the estimate takes some of it up
         assert 0.85 < f["rms_over_noise"] < 1.1, (name, f)
+        assert 0.85 < f["robust_over_noise"] < 1.1, (name, f)  # normal: the same scale
         assert abs(f["autocorrelation_1s"]) < 0.1, (name, f)
         assert abs(f["residual_mean"]) < 0.1 * f["noise"], (name, f)
         assert f["samples"] > 5000
@@ -95,3 +96,15 @@ def test_the_blocks_are_spread_through_the_valid_steps():
     short = _blocks(np.ones(250, dtype=bool), 100, 10)  # fewer steps than blocks: all of them
     assert np.array_equal(np.concatenate(short), np.arange(250))
     assert _blocks(np.zeros(0, dtype=bool), 100, 10) == []
+
+
+def test_a_few_spikes_raise_the_rms_but_not_the_warning(pointmass_flight):
+    log = pointmass_flight.log
+    force = log.streams["tether"]["tether_force"].to_numpy().copy()
+    force[::2000] += 8000.0  # 80 sigma every 20 s: one step in 400 of the 20-Hz estimate
+    fit, misfit = _estimate(_with_tether(log, tether_force=force))
+    f = fit["tether_force"]
+    assert f["rms_over_noise"] > 3.5  # the spikes dominate the RMS: it alone would warn
+    assert 0.85 < f["robust_over_noise"] < 1.1  # not the spread of the rest
+    assert misfit == []
+

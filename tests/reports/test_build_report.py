@@ -295,9 +295,11 @@ def test_provenance_states_how_the_estimate_fits_each_sensor(tmp_path: Path,
     summary = json.loads(summary_path.read_text())
     summary["sensor_fit"] = {
         "tether_force": {"samples": 900, "residual_mean": 2.2, "residual_rms": 176.2,
-                         "noise": 554.0, "rms_over_noise": 0.318, "autocorrelation_1s": 0.2},
+                         "noise": 554.0, "rms_over_noise": 0.318, "robust_over_noise": 0.26,
+                         "autocorrelation_1s": 0.2},
         "gps_position_x": {"samples": 900, "residual_mean": 0.0, "residual_rms": 0.44,
-                           "noise": 3.0, "rms_over_noise": 0.148, "autocorrelation_1s": None}}
+                           "noise": 3.0, "rms_over_noise": 0.148, "robust_over_noise": 0.11,
+                           "autocorrelation_1s": None}}
     summary_path.write_text(json.dumps(summary))
     build_report(estimate_file, [lidar_file], json=tmp_path / "k.json",
                  html=tmp_path / "k.html")
