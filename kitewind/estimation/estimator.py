@@ -26,6 +26,7 @@ from ..exceptions import ConfigurationError, EstimationError, KitewindWarning
 from ..model import spec
 from . import recovery
 from ._memory import paged_rows, release_freed_memory, release_mapped, scratch_array
+from .angle_source import detect_angle_source
 from .converged import converged_flags
 from .diagnostics import MISFIT_RATIO, sensor_fit
 from .flying import FLYING_STREAMS, find_flying, start_under_tension
@@ -115,7 +116,11 @@ class EstimatorOptions:
         (the quasi-static turn per sigma point) and ``line-passes`` (the turn from a
         previous pass) are experimental. ``auto`` (default) reads the log's
         ``tether_angle_source`` metadata (readers set it: ``kite-gps`` or ``chord`` gives
-        ``chord``; a ground sensor, or a log that does not say, ``state``).
+        ``chord``; a ground sensor ``state``). A log that does not say and has the kite's
+        GPS position is told by its data: angles within 0.5° of the chord to the GPS
+        position in the median over the flight are the chord, others a ground sensor's
+        (:func:`~kitewind.estimation.angle_source.detect_angle_source`); without a GPS
+        position, ``state``. The summary's ``angle_source`` says which and why.
     force_model : {"kite", "ground"}
         Model of the measured tether force: the model tension at the kite (the paper), or
         the force at the ground with the line's own weight and drag.
@@ -389,7 +394,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
     site, source, log_format = log.site, log.source, log.format
     tuning = _resolve_tuning(opts.tuning, system)
     started = _time.perf_counter()
-    angle_model = _angle_model(opts.angle_model, log)
+    angle_model, angle_source = _angle_model(opts.angle_model, log)
     variables = log_variables(log)
     available = {name for name, has in variables.items() if has}
     selection = resolve_setup(opts.setup, available)
@@ -597,6 +602,7 @@ def estimate(log: FlightLog, *, system: System | None = None,
         "system": system.name,
         "state_layout": list(layout.names),
         "angle_model": angle_model,
+        "angle_source": angle_source,
         "passes": pass_info,
         "force_model": opts.force_model,
         "force_model_error": model_options["force_model_error"],
@@ -645,14 +651,26 @@ _CHORD_SOURCES = ("kite-gps", "chord")
 ANGLE_MODELS: tuple[str, ...] = ("auto", "chord", "line", "line-passes", "state")
 
 
-def _angle_model(requested: str, log: FlightLog) -> str:
+def _angle_model(requested: str, log: FlightLog) -> tuple[str, dict[str, Any]]:
+    """The angle model, and where the angles' source came from (the summary's
+    ``angle_source``)."""
     if requested not in ANGLE_MODELS:
         raise ConfigurationError(f"angle_model must be one of {', '.join(ANGLE_MODELS)}, "
                                  f"not {requested!r}")
+    given = log.metadata.get("tether_angle_source")
     if requested != "auto":
-        return requested
-    source = str(log.metadata.get("tether_angle_source", "ground"))
-    return "chord" if source in _CHORD_SOURCES else "state"
+        return requested, {"from": "angle_model option", "source": given}
+    if given is not None:
+        info: dict[str, Any] = {"from": "log metadata", "source": str(given)}
+    else:
+        # the log does not say: the data tell when it has the kite's GPS position too
+        found = detect_angle_source(log)
+        info = ({"from": "the data (the angles against the chord to the GPS position)",
+                 **found} if found is not None else
+                {"from": "assumed (the log does not say, and has no GPS position to tell)",
+                 "source": "ground"})
+    model = "chord" if info["source"] in _CHORD_SOURCES else "state"
+    return model, info
 
 
 def _layout(opts: EstimatorOptions, used: tuple[str, ...], *, depower: bool,
