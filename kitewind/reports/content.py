@@ -726,6 +726,10 @@ def provenance(
     used = summary.get("measurements_used")
     rows.append(("sensor setup", str(setup or "unknown")
                  + (f": {', '.join(used)}" if isinstance(used, list) and used else "")))
+    source = summary.get("angle_source")
+    if isinstance(source, dict) and summary.get("angle_model"):
+        rows.append(("tether angles", f"{summary['angle_model']} model; source "
+                     f"{source.get('source') or 'not given'} (from {source.get('from')})"))
     inputs = summary.get("used_as_inputs")
     if isinstance(inputs, list) and inputs:
         rows.append(("used as model inputs", ", ".join(inputs)))

@@ -309,3 +309,17 @@ def test_provenance_states_how_the_estimate_fits_each_sensor(tmp_path: Path,
         "tether_force 0.32 (+0.20), gps_position_x 0.15")
     assert doc["estimator"]["sensor_fit"]["tether_force"]["noise"] == 554.0
     assert "tether_force 0.32 (+0.20)" in (tmp_path / "k.html").read_text(encoding="utf-8")
+
+
+def test_provenance_states_where_the_tether_angles_came_from(tmp_path: Path,
+                                                            estimate_file: Path,
+                                                            lidar_file: Path) -> None:
+    summary_path = estimate_file.with_suffix(".json")
+    summary = json.loads(summary_path.read_text())
+    summary["angle_model"] = "chord"
+    summary["angle_source"] = {"from": "log metadata", "source": "kite-gps"}
+    summary_path.write_text(json.dumps(summary))
+    build_report(estimate_file, [lidar_file], json=tmp_path / "k.json")
+    doc = json.loads((tmp_path / "k.json").read_text())
+    assert doc["provenance"]["tether angles"] == (
+        "chord model; source kite-gps (from log metadata)")
