@@ -20,7 +20,8 @@ def summarize(log: Any) -> dict[str, Any]:
 
     Per stream: nominal rate [Hz], sample count, first/last sample [UTC], gaps (steps longer
     than :data:`GAP_FACTOR` nominal periods: count and longest [s]) and the NaN share of each
-    variable [-].
+    variable [-]; ``tether_angles``: where the tether angles come from (``None`` when the log
+    does not say and cannot tell).
     """
     import numpy as np
 
@@ -67,7 +68,22 @@ def summarize(log: Any) -> dict[str, Any]:
         summary["derived"] = log.metadata["derived"]
     if "layout" in log.metadata:
         summary["layout"] = log.metadata["layout"]
+    summary["tether_angles"] = _tether_angles(log)
     return summary
+
+
+def _tether_angles(log: Any) -> dict[str, Any] | None:
+    """Where the log's tether angles come from, as ``kitewind estimate`` decides it: the
+    log's metadata, else its data (the angles against the chord to the GPS position)."""
+    from ..estimation.angle_source import detect_angle_source
+
+    given = log.metadata.get("tether_angle_source")
+    if given is not None:
+        return {"from": "log metadata", "source": str(given)}
+    found = detect_angle_source(log)
+    if found is None:
+        return None
+    return {"from": "the data (the angles against the chord to the GPS position)", **found}
 
 
 def _duration(seconds: float) -> str:
@@ -116,6 +132,14 @@ def _text(summary: dict[str, Any]) -> str:
         lines.append(f"  {name:<18} {rate:>10}  {s['samples']:>9} samples  {gap_text}")
         for column, share in s["nan_share"].items():
             lines.append(f"      {column:<28} NaN share {100 * share:6.2f} %")
+    angles = summary.get("tether_angles")
+    if angles is not None:
+        text = f"tether angles: {angles['source']}, from {angles['from']}"
+        if "elevation_minus_chord_deg" in angles:
+            text += (f": elevation {angles['elevation_minus_chord_deg']:+.2f} deg, azimuth "
+                     f"{angles['azimuth_minus_chord_deg']:+.2f} deg from the chord, median "
+                     f"of {angles['samples']} samples")
+        lines.append(text)
     if "truncated" in summary:
         t = summary["truncated"]
         lines.append(f"truncated: lost {t['bytes_lost']} of {t['bytes_total']} bytes after "
@@ -147,10 +171,11 @@ def command(
     ] = None,
 ) -> None:
     """Summarise a flight log: format, duration, start/end (UTC), each stream's rate [Hz],
-    sample count, gaps [s], NaN share per variable, site and system. Lidar files (WINDCUBE
-    .sta/.rtd, ZephIR, tidy CSV) get their format, heights [m], averaging period, interval
-    labelling, time range and availability per height [%]. A flight log that carries a lidar
-    (Kitepower 2025 layout) gets both."""
+    sample count, gaps [s], NaN share per variable, site and system, and where the tether
+    angles come from (the log's metadata, else its data, as `estimate` decides). Lidar
+    files (WINDCUBE .sta/.rtd, ZephIR, tidy CSV) get their format, heights [m], averaging
+    period, interval labelling, time range and availability per height [%]. A flight log
+    that carries a lidar (Kitepower 2025 layout) gets both."""
     from ..data_formats import (
         describe_lidar,
         detect_kinds,

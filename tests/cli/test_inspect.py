@@ -42,6 +42,10 @@ def test_inspect_json_is_one_object():
                                      for a in "xyz"}
     assert summary["site"]["x_axis_azimuth"] == pytest.approx(1.5707963)
     assert summary["system"]["name"] == "ek30"
+    # the example log does not say where its angles come from; its data do (the chord)
+    angles = summary["tether_angles"]
+    assert angles["source"] == "chord" and angles["from"].startswith("the data")
+    assert angles["samples"] == 900 and abs(angles["elevation_minus_chord_deg"]) < 0.1
 
 
 def test_inspect_reports_gaps_and_nan_share(tmp_path):
