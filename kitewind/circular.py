@@ -18,6 +18,11 @@ def wrap_degrees(angle: np.ndarray | pd.Series | float) -> np.ndarray:
     return np.where(wrapped == -180.0, 180.0, wrapped)
 
 
+def wrap_radians(angle: np.ndarray | float) -> np.ndarray:
+    """Wrap angles to [−π, π). [rad]"""
+    return np.mod(np.asarray(angle, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
+
+
 def vector_mean_direction(
     direction: np.ndarray | pd.Series, speed: np.ndarray | pd.Series | None = None
 ) -> float:

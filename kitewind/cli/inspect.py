@@ -20,12 +20,13 @@ def summarize(log: Any) -> dict[str, Any]:
 
     Per stream: nominal rate [Hz], sample count, first/last sample [UTC], gaps (steps longer
     than :data:`GAP_FACTOR` nominal periods: count and longest [s]) and the NaN share of each
-    variable [-]; ``tether_angles``: where the tether angles come from (``None`` when the log
-    does not say and cannot tell).
+    variable [-]; ``tether_angles``: where the tether angles come from
+    (:func:`kitewind.estimation.angle_source.angle_source`).
     """
     import numpy as np
 
     from ..data_formats._streams import median_period, time_ns
+    from ..estimation.angle_source import angle_source
 
     streams = {}
     for name, frame in log.streams.items():
@@ -68,22 +69,8 @@ def summarize(log: Any) -> dict[str, Any]:
         summary["derived"] = log.metadata["derived"]
     if "layout" in log.metadata:
         summary["layout"] = log.metadata["layout"]
-    summary["tether_angles"] = _tether_angles(log)
+    summary["tether_angles"] = angle_source(log)  # as kitewind estimate decides it
     return summary
-
-
-def _tether_angles(log: Any) -> dict[str, Any] | None:
-    """Where the log's tether angles come from, as ``kitewind estimate`` decides it: the
-    log's metadata, else its data (the angles against the chord to the GPS position)."""
-    from ..estimation.angle_source import detect_angle_source
-
-    given = log.metadata.get("tether_angle_source")
-    if given is not None:
-        return {"from": "log metadata", "source": str(given)}
-    found = detect_angle_source(log)
-    if found is None:
-        return None
-    return {"from": "the data (the angles against the chord to the GPS position)", **found}
 
 
 def _duration(seconds: float) -> str:
@@ -133,7 +120,7 @@ def _text(summary: dict[str, Any]) -> str:
         for column, share in s["nan_share"].items():
             lines.append(f"      {column:<28} NaN share {100 * share:6.2f} %")
     angles = summary.get("tether_angles")
-    if angles is not None:
+    if angles:
         text = f"tether angles: {angles['source']}, from {angles['from']}"
         if "elevation_minus_chord_deg" in angles:
             text += (f": elevation {angles['elevation_minus_chord_deg']:+.2f} deg, azimuth "

@@ -18,9 +18,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..circular import wrap_radians
 from ..data_formats.flightlog import FlightLog
 
-__all__ = ["CHORD_TOLERANCE", "detect_angle_source"]
+__all__ = ["CHORD_TOLERANCE", "angle_source", "detect_angle_source"]
 
 #: Largest median difference between the tether angles and the chord to the GPS position
 #: (elevation and azimuth each) taken as angles computed from that position. [rad]
@@ -71,8 +72,7 @@ def detect_angle_source(log: FlightLog, *, min_height: float = 20.0,
     x, y, z = (gps[c].to_numpy(float) for c in names[2:])
     r = np.sqrt(x * x + y * y + z * z)
     d_el = el.to_numpy(float) - np.arcsin(np.clip(z / r, -1.0, 1.0))
-    d_az = az.to_numpy(float) - np.arctan2(y, x)
-    d_az = (d_az + math.pi) % (2.0 * math.pi) - math.pi
+    d_az = wrap_radians(az.to_numpy(float) - np.arctan2(y, x))
     ok = np.isfinite(d_el) & np.isfinite(d_az)
     if ok.sum() < _MIN_SAMPLES:
         return None
@@ -82,3 +82,26 @@ def detect_angle_source(log: FlightLog, *, min_height: float = 20.0,
             "elevation_minus_chord_deg": math.degrees(m_el),
             "azimuth_minus_chord_deg": math.degrees(m_az),
             "samples": int(ok.sum())}
+
+
+def angle_source(log: FlightLog) -> dict[str, Any]:
+    """Where the log's tether angles come from, as the estimator decides it.
+
+    The log's ``tether_angle_source`` metadata when it has it; else its data
+    (:func:`detect_angle_source`); else, with no GPS position to tell, a ground sensor.
+
+    Returns
+    -------
+    dict
+        ``from`` (which of the three) and ``source`` (the metadata's value, or ``"chord"``
+        or ``"ground"``), with :func:`detect_angle_source`'s medians when the data told.
+    """
+    given = log.metadata.get("tether_angle_source")
+    if given is not None:
+        return {"from": "log metadata", "source": str(given)}
+    found = detect_angle_source(log)
+    if found is not None:
+        return {"from": "the data (the angles against the chord to the GPS position)",
+                **found}
+    return {"from": "assumed (the log does not say, and has no GPS position to tell)",
+            "source": "ground"}

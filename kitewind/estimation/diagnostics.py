@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from ..circular import wrap_radians
 from ..model import pointmass as kite_model
 from ..model import spec
 from .problem import FilterProblem
@@ -133,7 +134,7 @@ def sensor_fit(problem: FilterProblem, rows: np.ndarray, *,
             noise = np.where(np.isfinite(extra), np.hypot(noise, extra), noise)
         r = z[:, c] - model
         if problem.angle_mask[j]:
-            r = (r + np.pi) % (2.0 * np.pi) - np.pi
+            r = wrap_radians(r)
         ok = np.isfinite(r) & np.isfinite(noise) & (noise > 0)
         if not ok.any():
             continue

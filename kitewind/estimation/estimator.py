@@ -26,7 +26,7 @@ from ..exceptions import ConfigurationError, EstimationError, KitewindWarning
 from ..model import spec
 from . import recovery
 from ._memory import paged_rows, release_freed_memory, release_mapped, scratch_array
-from .angle_source import detect_angle_source
+from .angle_source import angle_source
 from .converged import converged_flags
 from .diagnostics import MISFIT_RATIO, sensor_fit
 from .flying import FLYING_STREAMS, find_flying, start_under_tension
@@ -119,7 +119,7 @@ class EstimatorOptions:
         ``chord``; a ground sensor ``state``). A log that does not say and has the kite's
         GPS position is told by its data: angles within 0.5° of the chord to the GPS
         position in the median over the flight are the chord, others a ground sensor's
-        (:func:`~kitewind.estimation.angle_source.detect_angle_source`); without a GPS
+        (:func:`~kitewind.estimation.angle_source.angle_source`); without a GPS
         position, ``state``. The summary's ``angle_source`` says which and why.
     force_model : {"kite", "ground"}
         Model of the measured tether force: the model tension at the kite (the paper), or
@@ -657,20 +657,11 @@ def _angle_model(requested: str, log: FlightLog) -> tuple[str, dict[str, Any]]:
     if requested not in ANGLE_MODELS:
         raise ConfigurationError(f"angle_model must be one of {', '.join(ANGLE_MODELS)}, "
                                  f"not {requested!r}")
-    given = log.metadata.get("tether_angle_source")
     if requested != "auto":
-        return requested, {"from": "angle_model option", "source": given}
-    if given is not None:
-        info: dict[str, Any] = {"from": "log metadata", "source": str(given)}
-    else:
-        # the log does not say: the data tell when it has the kite's GPS position too
-        found = detect_angle_source(log)
-        info = ({"from": "the data (the angles against the chord to the GPS position)",
-                 **found} if found is not None else
-                {"from": "assumed (the log does not say, and has no GPS position to tell)",
-                 "source": "ground"})
-    model = "chord" if info["source"] in _CHORD_SOURCES else "state"
-    return model, info
+        return requested, {"from": "angle_model option",
+                           "source": log.metadata.get("tether_angle_source")}
+    info = angle_source(log)
+    return ("chord" if info["source"] in _CHORD_SOURCES else "state"), info
 
 
 def _layout(opts: EstimatorOptions, used: tuple[str, ...], *, depower: bool,

@@ -74,3 +74,10 @@ def test_a_log_that_does_not_say_and_cannot_tell_is_a_ground_sensors(pointmass_f
     assert info["from"].startswith("assumed")
     # an explicit option is taken as given
     assert _angle_model("chord", no_gps)[0] == "chord"
+
+
+def test_wrap_radians_takes_differences_to_the_half_open_circle():
+    from kitewind.circular import wrap_radians
+
+    out = wrap_radians([0.1, math.pi + 0.1, -math.pi - 0.1, 3 * math.pi])
+    assert out == pytest.approx([0.1, -math.pi + 0.1, math.pi - 0.1, -math.pi])
